@@ -1,0 +1,177 @@
+"""Determinate inverse dynamics: ground reaction and all 13 hinge torques (Blajer 2013, Sects. 3.1-3.2).
+
+Projected formulation (Eq. 15, the default). The generalized forces ``Q = D^T (M p_ddot - f_g)`` in Pinocchio's
+coordinates are, row by row, the base force, the moment about T and, for each hinge, the moment about it of the
+inertial-minus-gravity forces of the subtree beyond it. Since ``D^T A_r = J_P^T`` and ``D^T B_tau = [0; I]``,
+``Q = J_P^T lambda_r + [0; tau]``: the three base rows give lambda_r = (R_x, R_y, M_P) and the hinge rows
+``tau = Q_hinge - J_P,hinge^T lambda_r``. ``Q`` is evaluated from p_ddot as given (the paper's way, valid for
+measured p that violate the joint constraints slightly); :func:`generalized_forces_rnea` gives the same ``Q`` with
+Pinocchio's RNEA, and for consistent (q, v, a) ``Q = rnea(q, v, a)``.
+
+Full formulation (Eq. 13): ``[lambda_r; tau; lambda*] = W^-1 (M p_ddot - f_g)`` with the 42 x 42 ``W`` of Eq. 12,
+which also yields the rigid joint reactions lambda* (muscle forces not included) of all 13 hinges.
+
+Torques here are about +Z, parent on child, paper order (``model.joint_names``); the base residual is the external
+wrench at T that the motion would need (force [N], moment about T [N m]).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from jumper.model.kinematics import cross, joint_and_com_positions, point_position, q_from_p, segment_angles
+from jumper.model.loading import GRAVITY
+from jumper.model.names import LEG_SEGMENTS, N_HINGES, N_SEGMENTS
+
+SUPPORT_CODES = {"flight": 0, "right": 1, "left": 2}
+
+
+@dataclass
+class Determinate:
+    """Arrays of the determinate solution (N frames).
+
+    Attributes
+    ----------
+    ground_reaction : (N, 3) R_x, R_y [N], M_P [N m] (zero in flight)
+    residual : (N, 3) external wrench at T still needed: force [N], moment about T [N m]
+    joint_torques : (N, 13) [N m], +Z, parent on child
+    Q : (N, 16) generalized forces D^T (M p_ddot - f_g): base (F_x, F_y, moment about T) then hinges, paper order
+    contact_point : (N, 2) world position of P of the supporting foot [m] (NaN in flight)
+    joint_positions, com_positions : (N, 14, 2) [m], of the fitted configuration
+    theta : (N, 14) [rad]
+    q : (N, 16) Pinocchio configuration fitted to p
+    constraint_violation : (N,) [m]
+    rigid_reactions : (N, 13, 2) lambda* of Eq. 13 [N] (force of parent on child) or None
+    """
+
+    ground_reaction: np.ndarray
+    residual: np.ndarray
+    joint_torques: np.ndarray
+    Q: np.ndarray
+    contact_point: np.ndarray
+    joint_positions: np.ndarray
+    com_positions: np.ndarray
+    theta: np.ndarray
+    q: np.ndarray
+    constraint_violation: np.ndarray
+    rigid_reactions: np.ndarray | None = None
+
+
+def segment_loads(model, p_ddot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inertial-minus-gravity loads of each segment: F_i = m_i (a_Ci - g) (N, 14, 2) [N], N_i = J_i theta_ddot_i (N, 14)."""
+    a = np.stack((p_ddot[:, 0::3], p_ddot[:, 1::3]), axis=-1)
+    a[:, :, 1] += GRAVITY
+    return model.masses[None, :, None] * a, model.inertias * p_ddot[:, 2::3]
+
+
+def generalized_forces(model, O, C, F, N) -> np.ndarray:
+    """Q = D^T (M p_ddot - f_g) (N, 16): base force, moment about T, then hinge moments in paper order (+Z).
+
+    Parameters
+    ----------
+    O, C : (N, 14, 2) joint and centre-of-mass positions [m]; F (N, 14, 2) [N] and N (N, 14) [N m] from
+        :func:`segment_loads`.
+    """
+    moment_origin = cross(C, F) + N  # moment of each segment's load about the world origin
+    SF = np.einsum("ki,nid->nkd", model.subtree, F)
+    Sm = moment_origin @ model.subtree.T
+    Q = np.empty((len(F), 3 + N_HINGES))
+    Q[:, 0:2] = SF[:, 0]
+    Q[:, 2:] = Sm - cross(O, SF)  # moment about each segment's proximal joint (T for the head)
+    return Q
+
+
+def solve_support(model, Q, O, theta, codes) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Split Q into lambda_r, tau and the base residual, frame by frame according to ``codes`` (0, 1, 2).
+
+    Returns ground_reaction (N, 3), joint_torques (N, 13), residual (N, 3), contact_point (N, 2).
+    """
+    n = len(Q)
+    lam = np.zeros((n, 3))
+    tau = Q[:, 3:].copy()
+    residual = Q[:, :3].copy()
+    P_all = np.full((n, 2), np.nan)
+    for side, code in (("right", 1), ("left", 2)):
+        rows = np.flatnonzero(codes == code)
+        if rows.size == 0:
+            continue
+        foot = LEG_SEGMENTS[side][2]
+        P = point_position(model, O[rows], theta[rows], foot, model.contact_xy[side])
+        R = Q[rows, 0:2]
+        M_P = Q[rows, 2] - cross(P - O[rows, 0], R)
+        on_path = model.path_to[foot, 1:]  # hinges crossed from the head to the foot
+        arm = cross(P[:, None, :] - O[rows, 1:], R[:, None, :]) + M_P[:, None]
+        tau[rows] -= on_path[None, :] * arm
+        lam[rows] = np.column_stack((R, M_P))
+        residual[rows] = 0.0
+        residual[rows, 2] = Q[rows, 2] - M_P - cross(P - O[rows, 0], R)
+        residual[rows, 0:2] = Q[rows, 0:2] - R
+        P_all[rows] = P
+    return lam, tau, residual, P_all
+
+
+def projected(model, p, p_ddot, codes) -> Determinate:
+    """Eq. 15 of Blajer 2013, vectorized over frames: p, p_ddot (N, 42); codes (N,) of SUPPORT_CODES."""
+    q, violation = q_from_p(model, p)
+    theta = segment_angles(model, q)
+    O, C = joint_and_com_positions(model, q[:, :2], theta)
+    F, Nz = segment_loads(model, p_ddot)
+    Q = generalized_forces(model, O, C, F, Nz)
+    lam, tau, residual, P = solve_support(model, Q, O, theta, codes)
+    return Determinate(lam, residual, tau, Q, P, O, C, theta, q, violation)
+
+
+def full(model, p, p_ddot, codes) -> Determinate:
+    """Eq. 13 of Blajer 2013: one 42 x 42 solve per frame, also giving the rigid joint reactions lambda*."""
+    from jumper.dynamics.paper_matrices import W_matrix, gravity_force, mass_matrix
+
+    base = projected(model, p, p_ddot, codes)
+    M, f_g = mass_matrix(model), gravity_force(model)
+    names = ("flight", "right", "left")
+    W = np.stack([W_matrix(model, p[k], names[c]) for k, c in enumerate(codes)])
+    rhs = p_ddot @ M - f_g
+    x = np.linalg.solve(W, rhs[..., None])[..., 0]
+    lam = np.where(codes[:, None] == 0, 0.0, x[:, :3])
+    residual = np.where(codes[:, None] == 0, x[:, :3], 0.0)
+    return Determinate(
+        lam, residual, x[:, 3 : 3 + N_HINGES], base.Q, base.contact_point, base.joint_positions,
+        base.com_positions, base.theta, base.q, base.constraint_violation,
+        rigid_reactions=x[:, 3 + N_HINGES :].reshape(-1, N_HINGES, 2),
+    )
+
+
+def generalized_forces_rnea(model, p, p_ddot) -> np.ndarray:
+    """Q = D^T (M p_ddot - f_g) from Pinocchio: ``rnea(q, 0, 0, fext)`` with the inertial loads as external forces.
+
+    With v = a = 0, ``rnea`` returns g(q) - sum_i J_i^T f_i = -D^T f_g + D^T M p_ddot when f_i = -(m_i a_i, J_i
+    theta_ddot_i) acts at C_i. Returned in the layout of :func:`generalized_forces` (hinges in paper order, +Z).
+    """
+    import pinocchio as pin
+
+    pm = model.pin_model
+    data = pm.createData()
+    q, _ = q_from_p(model, p, tolerance=None)
+    theta = segment_angles(model, q)
+    O, C = joint_and_com_positions(model, q[:, :2], theta)
+    F, Nz = segment_loads(model, p_ddot)
+    F_inertial = F.copy()
+    F_inertial[:, :, 1] -= model.masses * GRAVITY  # m a only: rnea adds gravity itself
+    joint_of = [pm.frames[pm.getFrameId(n)].parentJoint for n in model.segment_names]
+    out = np.empty((len(p), 3 + N_HINGES))
+    zero = np.zeros(pm.nv)
+    for k in range(len(p)):
+        fext = pin.StdVec_Force()
+        for _ in range(pm.njoints):
+            fext.append(pin.Force.Zero())
+        for i in range(N_SEGMENTS):
+            c, s = np.cos(theta[k, i]), np.sin(theta[k, i])
+            f_world = -F_inertial[k, i]
+            moment = cross(C[k, i] - O[k, i], f_world) - Nz[k, i]
+            f_local = np.array([c * f_world[0] + s * f_world[1], -s * f_world[0] + c * f_world[1], 0.0])
+            fext[joint_of[i]] = pin.Force(f_local, np.array([0.0, 0.0, moment]))
+        tau = pin.rnea(pm, data, q[k], zero, zero, fext)
+        out[k, :3] = tau[:3]
+        out[k, 3:] = tau[model.hinge_v_index] * model.hinge_sign
+    return out

@@ -1,0 +1,208 @@
+"""Planar kinematics of the tree, vectorized over frames: q <-> p, joint and centre-of-mass positions.
+
+Coordinates
+-----------
+``q`` (N, 16) is Pinocchio's configuration: ``[x_T, y_T, theta_1]`` (root: world axes) followed by the 13 hinge
+angles in Pinocchio's joint order (``model.hinge_v_index`` maps paper order to it). ``p`` (N, 42) holds the
+absolute coordinates ``[x_C1, y_C1, theta_1, ..., x_C14, y_C14, theta_14]`` of the paper (Sect. 2.1).
+Hinge angles "about +Z" (``phi``, paper order) are ``theta_child - theta_parent``; Pinocchio's coordinate is
+``hinge_sign * phi``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from jumper.errors import JumperError
+from jumper.model.names import N_HINGES, N_SEGMENTS, NP, NQ
+
+CONSTRAINT_TOLERANCE = 0.05
+"""Largest joint-constraint violation [m] accepted when fitting q to measured p (generous: marker-based p with
+rescaled centre-of-mass locations, Sect. 4.2, violate the joint constraints by a few millimetres to centimetres)."""
+
+
+def rotate(theta: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Rotate local vectors ``xy`` (..., 2) by world angles ``theta`` (...) [rad]."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.stack((c * xy[..., 0] - s * xy[..., 1], s * xy[..., 0] + c * xy[..., 1]), axis=-1)
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Planar cross product a x b (z component) over the last axis."""
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def perp(a: np.ndarray) -> np.ndarray:
+    """Vector turned +90 deg: the velocity of a point at ``a`` per unit angular velocity."""
+    return np.stack((-a[..., 1], a[..., 0]), axis=-1)
+
+
+def hinge_angles(model, q: np.ndarray) -> np.ndarray:
+    """Hinge angles about +Z in paper order, (N, 13) [rad], from Pinocchio's q (N, 16)."""
+    return q[:, model.hinge_v_index] * model.hinge_sign
+
+
+def q_from_angles(model, T: np.ndarray, theta1: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """Assemble Pinocchio's q (N, 16) from T (N, 2) [m], theta_1 (N,) and hinge angles phi (N, 13) [rad]."""
+    q = np.zeros((len(T), NQ))
+    q[:, 0:2] = T
+    q[:, 2] = theta1
+    q[:, model.hinge_v_index] = phi * model.hinge_sign
+    return q
+
+
+def segment_angles(model, q: np.ndarray) -> np.ndarray:
+    """Absolute angles theta_i (N, 14) [rad] of the link x axes."""
+    phi_seg = np.zeros((len(q), N_SEGMENTS))
+    phi_seg[:, 1:] = hinge_angles(model, q)
+    return q[:, 2:3] + phi_seg @ model.path_to.T
+
+
+def joint_and_com_positions(model, T: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Proximal joint positions O_i and centres of mass C_i, each (N, 14, 2) [m], given T and theta (N, 14).
+
+    O_1 is the head point T. Every hinge lies where the parent's link geometry puts it.
+    """
+    n = len(T)
+    O = np.empty((n, N_SEGMENTS, 2))
+    O[:, 0] = T
+    for i in range(1, N_SEGMENTS):
+        k = model.parent[i]
+        O[:, i] = O[:, k] + rotate(theta[:, k], model.joint_xy[i])
+    C = O + rotate(theta, np.broadcast_to(model.com_xy, O.shape))
+    return O, C
+
+
+def point_position(model, O: np.ndarray, theta: np.ndarray, segment: int, xy: np.ndarray) -> np.ndarray:
+    """World position (N, 2) [m] of a point ``xy`` fixed in ``segment``'s frame."""
+    return O[:, segment] + rotate(theta[:, segment], np.asarray(xy))
+
+
+def p_from_q(model, q: np.ndarray) -> np.ndarray:
+    """Absolute coordinates p (N, 42) of the paper from Pinocchio's q (N, 16): the explicit constraints p = g(q)."""
+    q = np.atleast_2d(q)
+    theta = segment_angles(model, q)
+    _, C = joint_and_com_positions(model, q[:, :2], theta)
+    p = np.empty((len(q), NP))
+    p[:, 0::3] = C[:, :, 0]
+    p[:, 1::3] = C[:, :, 1]
+    p[:, 2::3] = theta
+    return p
+
+
+def wrap_angle(a: np.ndarray) -> np.ndarray:
+    """Angle wrapped to [-pi, pi)."""
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+def q_from_p(model, p: np.ndarray, tolerance: float | None = CONSTRAINT_TOLERANCE) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares fit of q (N, 16) to measured p (N, 42).
+
+    The angles are read from p (hinge angles wrapped to [-pi, pi)); given them, p is linear in T, so the head
+    point is the mean of the 14 estimates ``C_i - (C_i - T)(theta)``: the least-squares solution.
+
+    Returns
+    -------
+    q : ndarray, shape (N, 16)
+    violation : ndarray, shape (N,)
+        Largest distance [m] between a measured and a fitted centre of mass: the joint-constraint violation.
+
+    Raises
+    ------
+    JumperError
+        If a frame's violation exceeds ``tolerance`` [m] (``None`` disables the check).
+    """
+    p = np.atleast_2d(p)
+    theta = p[:, 2::3]
+    C_meas = np.stack((p[:, 0::3], p[:, 1::3]), axis=-1)
+    zero = np.zeros((len(p), 2))
+    _, C0 = joint_and_com_positions(model, zero, theta)
+    T = (C_meas - C0).mean(axis=1)
+    phi = wrap_angle(theta[:, 1:] - theta[:, model.parent[1:]])
+    q = q_from_angles(model, T, theta[:, 0], phi)
+    violation = np.linalg.norm(C_meas - (C0 + T[:, None, :]), axis=-1).max(axis=1)
+    if tolerance is not None and np.any(violation > tolerance):
+        frame = int(np.argmax(violation > tolerance))
+        raise JumperError(
+            f"frame {frame}: p violates the joint constraints by {violation[frame] * 1e3:.1f} mm "
+            f"(tolerance {tolerance * 1e3:.0f} mm); are the columns in segment order x_C, y_C, theta?"
+        )
+    return q, violation
+
+
+def rigid_velocity_acceleration(model, q, v, a) -> tuple[np.ndarray, np.ndarray]:
+    """Consistent p_dot and p_ddot (N, 42) of a motion given by Pinocchio's (q, v, a), each (N, 16).
+
+    Computed analytically: for every hinge, p_ddot = D a + D_dot v (Eq. 5 differentiated).
+    """
+    q, v, a = (np.atleast_2d(x) for x in (q, v, a))
+    theta = segment_angles(model, q)
+    zero_seg = np.zeros((len(q), N_SEGMENTS))
+    omega, alpha = zero_seg.copy(), zero_seg.copy()
+    omega[:, 1:] = hinge_angles(model, v)
+    alpha[:, 1:] = hinge_angles(model, a)
+    omega = v[:, 2:3] + omega @ model.path_to.T
+    alpha = a[:, 2:3] + alpha @ model.path_to.T
+    n = len(q)
+    vel = np.empty((n, N_SEGMENTS, 2))
+    acc = np.empty((n, N_SEGMENTS, 2))
+    vel[:, 0], acc[:, 0] = v[:, :2], a[:, :2]
+
+    def propagate(k, r_local):
+        r = rotate(theta[:, k], r_local)
+        dv = omega[:, k, None] * perp(r)
+        da = alpha[:, k, None] * perp(r) - (omega[:, k] ** 2)[:, None] * r
+        return dv, da
+
+    for i in range(1, N_SEGMENTS):
+        k = model.parent[i]
+        dv, da = propagate(k, model.joint_xy[i])
+        vel[:, i], acc[:, i] = vel[:, k] + dv, acc[:, k] + da
+    p_dot = np.empty((n, NP))
+    p_ddot = np.empty((n, NP))
+    for i in range(N_SEGMENTS):
+        dv, da = propagate(i, model.com_xy[i])
+        p_dot[:, 3 * i : 3 * i + 2] = vel[:, i] + dv
+        p_ddot[:, 3 * i : 3 * i + 2] = acc[:, i] + da
+    p_dot[:, 2::3], p_ddot[:, 2::3] = omega, alpha
+    return p_dot, p_ddot
+
+
+def check_p(p: np.ndarray, name: str = "p") -> np.ndarray:
+    """Validate an array of absolute coordinates: shape (N, 42) or (42,), finite; returns it as (N, 42) float."""
+    try:
+        arr = np.asarray(p, dtype=float)
+    except (TypeError, ValueError):
+        raise JumperError(f"{name}: not a numeric array") from None
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != NP:
+        raise JumperError(f"{name}: expected shape (N, {NP}) or ({NP},), got {np.shape(p)}")
+    if arr.shape[0] == 0:
+        raise JumperError(f"{name}: no frames")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        frame, column = (int(x) for x in np.argwhere(bad)[0])
+        seg, comp = divmod(column, 3)
+        raise JumperError(
+            f"{name}: non-finite value {arr[frame, column]!r} at frame {frame}, column {column} "
+            f"({('x_C', 'y_C', 'theta')[comp]} of segment {seg + 1})"
+        )
+    return arr
+
+
+__all__ = [
+    "N_HINGES",
+    "check_p",
+    "cross",
+    "hinge_angles",
+    "joint_and_com_positions",
+    "p_from_q",
+    "perp",
+    "point_position",
+    "q_from_angles",
+    "q_from_p",
+    "rigid_velocity_acceleration",
+    "rotate",
+    "segment_angles",
+]
