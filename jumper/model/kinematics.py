@@ -185,7 +185,7 @@ def check_p(p: np.ndarray, name: str = "p") -> np.ndarray:
         frame, column = (int(x) for x in np.argwhere(bad)[0])
         seg, comp = divmod(column, 3)
         raise JumperError(
-            f"{name}: non-finite value {arr[frame, column]!r} at frame {frame}, column {column} "
+            f"{name}: non-finite value {float(arr[frame, column])} at frame {frame}, column {column} "
             f"({('x_C', 'y_C', 'theta')[comp]} of segment {seg + 1})"
         )
     return arr

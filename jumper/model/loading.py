@@ -123,6 +123,12 @@ def _read_urdf(path: Path):
 
     if not path.is_file():
         _fail(path, "URDF file not found")
+    import xml.etree.ElementTree as ET
+
+    try:
+        ET.parse(path)  # yourdfpy recovers from broken XML silently: insist on well-formed files
+    except (ET.ParseError, OSError) as exc:
+        raise JumperError(f"{path}: unreadable URDF (not well-formed XML: {exc})") from None
     try:
         return yourdfpy.URDF.load(
             str(path), build_scene_graph=False, build_collision_scene_graph=False, load_meshes=False

@@ -12,7 +12,7 @@ from jumper.model.names import CONTACT_FRAMES, LANDMARK_FRAMES
 
 
 def _f(x: float) -> str:
-    return f"{x:.6g}"
+    return f"{x:.10g}"
 
 
 def urdf_text(anthropometry: Anthropometry) -> str:

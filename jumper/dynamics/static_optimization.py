@@ -1,0 +1,239 @@
+"""Static optimization of the supporting-leg muscles (Blajer 2013, Eq. 19), vectorized over frames.
+
+Per frame: minimize J(sigma) subject to ``R (A sigma) = tau''`` (hip, knee, ankle) and
+``sigma_min <= sigma <= sigma_max``. Eq. 19 writes the equality as ``G tau'' = H sigma`` with
+``G = B''^T D (D^T M D)^-1 D^T B''`` and ``H = G R A``; G is symmetric positive definite, so both forms have the
+same feasible set (proven numerically in the tests). Stresses are handled in MPa inside the solvers.
+
+Criteria
+--------
+``"cubic"`` (the paper's, Crowninshield & Brand 1981): sum sigma^3. Solved exactly through its dual: for
+multipliers mu the box minimizer is ``sigma_j = clip(sqrt(max(w_j, 0) / 3), lo, hi)`` with ``w = H^T mu``; the
+concave dual is maximized by a damped Newton method on all frames at once (3 x 3 systems).
+``"squared"``: sum sigma^2, one QP per frame through qpsolvers' ``proxqp`` backend.
+``"minmax"``: the smallest peak stress (an LP per frame, HiGHS), then the smallest sum of squares at that peak.
+
+Frames whose torques the muscles cannot produce within the bounds are never clipped silently: they get the status
+``"infeasible"``, NaN stresses, and, only if ``reserve_weight`` is given, penalized reserve torques
+(cost ``reserve_weight * sum rho^2`` [1/(N m)^2 in MPa^3 units]) that keep them solvable and are reported.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from jumper.errors import JumperError
+
+CRITERIA = ("cubic", "squared", "minmax")
+TOLERANCE = 1e-9
+"""Torque-balance tolerance of the cubic solver, relative to (1 + |tau''|) [N m]."""
+MAX_ITERATIONS = 100
+
+
+@dataclass
+class StaticOptimizationResult:
+    """Per-frame solution of Eq. 19.
+
+    Attributes
+    ----------
+    sigma : (N, 9) stresses [Pa] (NaN where infeasible without reserves)
+    reserve : (N, 3) reserve torques [N m] (zeros unless requested)
+    mu : (N, 3) multipliers of the torque equalities [MPa^3 per N m] (cubic only, else NaN)
+    status : (N,) str: "ok", "infeasible", "not converged"
+    primal_residual : (N,) |H sigma + reserve - tau''|_inf [N m]
+    dual_residual : (N,) largest violation of stationarity / bound-multiplier signs [MPa^2] (cubic), else NaN
+    iterations : (N,) Newton iterations used (cubic)
+    objective : (N,) criterion value in MPa units
+    """
+
+    sigma: np.ndarray
+    reserve: np.ndarray
+    mu: np.ndarray
+    status: np.ndarray
+    primal_residual: np.ndarray
+    dual_residual: np.ndarray
+    iterations: np.ndarray
+    objective: np.ndarray
+
+
+def _box_minimizer(w, lo, hi):
+    return np.clip(np.sqrt(np.maximum(w, 0.0) / 3.0), lo, hi)
+
+
+def _dual_value(mu, H, b, lo, hi, c_res):
+    w = np.einsum("nkm,nk->nm", H, mu)
+    s = _box_minimizer(w, lo, hi)
+    g = np.sum(s**3 - w * s, axis=1) + np.sum(mu * b, axis=1)
+    if c_res is not None:
+        g -= np.sum(mu**2, axis=1) / (4 * c_res)
+    return g, s
+
+
+def kkt_residuals(H, b, sigma_mpa, mu, lo, hi, reserve=None):
+    """Primal |H sigma + rho - b| [N m] and dual residuals [MPa^2] of the cubic problem, each (N,).
+
+    Stationarity: 3 sigma^2 - H^T mu = z_lo - z_hi with z_lo >= 0 only at the lower bound and z_hi >= 0 only at
+    the upper one. The dual residual is the largest violation of these sign conditions.
+    """
+    r = np.einsum("nkm,nm->nk", H, sigma_mpa) - b
+    if reserve is not None:
+        r = r + reserve
+    primal = np.abs(r).max(axis=1)
+    grad = 3 * sigma_mpa**2 - np.einsum("nkm,nk->nm", H, mu)
+    span = hi - lo
+    at_lo = sigma_mpa <= lo + 1e-12 * span
+    at_hi = sigma_mpa >= hi - 1e-12 * span
+    viol = np.where(at_lo, np.maximum(-grad, 0.0), np.where(at_hi, np.maximum(grad, 0.0), np.abs(grad)))
+    return primal, viol.max(axis=1)
+
+
+def _feasible(H, b, lo, hi) -> bool:
+    from scipy.optimize import linprog
+
+    res = linprog(np.zeros(H.shape[1]), A_eq=H, b_eq=b, bounds=[(lo, hi)] * H.shape[1], method="highs")
+    return res.status == 0
+
+
+def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_ITERATIONS):
+    """Minimize sum sigma^3 [MPa^3] subject to H sigma (+ rho) = b, lo <= sigma <= hi, for every frame.
+
+    Parameters
+    ----------
+    H : (N, 3, 9) moment arms times areas [N m / MPa]; b : (N, 3) torques [N m]; lo, hi : bounds [MPa]
+    reserve_weight : float or None
+        Penalty c on reserve torques (cost c sum rho^2); None: no reserves, infeasible frames flagged.
+    """
+    n, k, m = H.shape
+    c = reserve_weight
+    # start: least-norm stresses lifted into the box, then the multipliers that make them stationary
+    s0 = np.clip(np.einsum("nmk,nk->nm", np.linalg.pinv(H), b), lo, hi)
+    s0 = np.maximum(s0, 0.5 * (lo + hi) * 0.1 + lo)
+    mu = np.einsum("nkm,nm->nk", np.linalg.pinv(np.swapaxes(H, 1, 2)), 3 * s0**2)
+    g, s = _dual_value(mu, H, b, lo, hi, c)
+    iterations = np.zeros(n, dtype=int)
+    scale = 1.0 + np.abs(b).max(axis=1)
+    active = np.ones(n, dtype=bool)
+    eye = np.eye(k)
+    for it in range(max_iter):
+        rho = mu / (2 * c) if c is not None else 0.0
+        grad = b - np.einsum("nkm,nm->nk", H, s) - rho
+        active = np.abs(grad).max(axis=1) > tol * scale
+        if not active.any():
+            break
+        idx = np.flatnonzero(active)
+        Ha, sa = H[idx], s[idx]
+        free = (sa > lo) & (sa < hi)
+        dsdw = np.where(free, 1.0 / (6.0 * np.maximum(sa, 1e-300)), 0.0)
+        hess = np.einsum("nkm,nm,njm->nkj", Ha, dsdw, Ha)
+        if c is not None:
+            hess = hess + eye / (2 * c)
+        reg = 1e-12 * (np.trace(hess, axis1=1, axis2=2)[:, None, None] + 1e-12) * eye
+        step = np.linalg.solve(hess + reg, grad[idx][..., None])[..., 0]
+        # backtracking on the concave dual: accept the largest t in 1, 1/2, ... that increases it
+        t = np.ones(len(idx))
+        mu_new = mu[idx] + step
+        g_new, s_new = _dual_value(mu_new, Ha, b[idx], lo, hi, c)
+        for _ in range(40):
+            bad = g_new < g[idx] - 1e-14 * (1 + np.abs(g[idx]))
+            if not bad.any():
+                break
+            t[bad] *= 0.5
+            mu_try = mu[idx][bad] + t[bad, None] * step[bad]
+            g_try, s_try = _dual_value(mu_try, Ha[bad], b[idx][bad], lo, hi, c)
+            mu_new[bad], g_new[bad], s_new[bad] = mu_try, g_try, s_try
+        mu[idx], g[idx], s[idx] = mu_new, g_new, s_new
+        iterations[idx] += 1
+    reserve = mu / (2 * c) if c is not None else np.zeros((n, k))
+    primal, dual = kkt_residuals(H, b, s, mu, lo, hi, reserve if c is not None else None)
+    status = np.where(primal <= tol * scale * 10, "ok", "not converged").astype(object)
+    for f in np.flatnonzero(status != "ok"):
+        if c is None and not _feasible(H[f], b[f], lo, hi):
+            status[f] = "infeasible"
+    sigma = s.copy()
+    sigma[status == "infeasible"] = np.nan
+    objective = np.sum(sigma**3, axis=1)
+    if c is not None:
+        objective = objective + c * np.sum(reserve**2, axis=1)
+    return StaticOptimizationResult(sigma * 1e6, reserve, mu, status.astype(str), primal, dual, iterations, objective)
+
+
+def solve_squared(H, b, lo, hi):
+    """Minimize sum sigma^2 per frame with qpsolvers' proxqp backend."""
+    import qpsolvers
+
+    n, k, m = H.shape
+    sigma = np.full((n, m), np.nan)
+    status = np.empty(n, dtype=object)
+    P = 2.0 * np.eye(m)
+    zero = np.zeros(m)
+    for f in range(n):
+        x = qpsolvers.solve_qp(P, zero, A=H[f], b=b[f], lb=np.full(m, lo), ub=np.full(m, hi), solver="proxqp",
+                               eps_abs=1e-11, eps_rel=0.0)
+        if x is None or np.abs(H[f] @ x - b[f]).max() > 1e-6 * (1 + np.abs(b[f]).max()):
+            status[f] = "infeasible" if not _feasible(H[f], b[f], lo, hi) else "not converged"
+        else:
+            sigma[f], status[f] = np.clip(x, lo, hi), "ok"
+    return _finish(H, b, sigma, status, np.sum(sigma**2, axis=1))
+
+
+def solve_minmax(H, b, lo, hi):
+    """Smallest peak stress per frame (LP, HiGHS), then the least sum of squares at that peak (QP, proxqp)."""
+    import qpsolvers
+    from scipy.optimize import linprog
+
+    n, k, m = H.shape
+    sigma = np.full((n, m), np.nan)
+    status = np.empty(n, dtype=object)
+    cost = np.zeros(m + 1)
+    cost[-1] = 1.0
+    A_ub = np.hstack((np.eye(m), -np.ones((m, 1))))
+    for f in range(n):
+        res = linprog(cost, A_ub=A_ub, b_ub=np.zeros(m), A_eq=np.hstack((H[f], np.zeros((k, 1)))), b_eq=b[f],
+                      bounds=[(lo, hi)] * m + [(lo, hi)], method="highs")
+        if res.status != 0:
+            status[f] = "infeasible" if res.status == 2 else "not converged"
+            continue
+        peak = res.x[-1] * (1 + 1e-9) + 1e-12
+        x = qpsolvers.solve_qp(2.0 * np.eye(m), np.zeros(m), A=H[f], b=b[f], lb=np.full(m, lo),
+                               ub=np.full(m, min(peak, hi)), solver="proxqp", eps_abs=1e-11, eps_rel=0.0)
+        sigma[f] = res.x[:m] if x is None else np.clip(x, lo, hi)
+        status[f] = "ok"
+    return _finish(H, b, sigma, status, np.nanmax(sigma, axis=1))
+
+
+def _finish(H, b, sigma, status, objective):
+    n = len(b)
+    primal = np.abs(np.einsum("nkm,nm->nk", H, np.nan_to_num(sigma)) - b).max(axis=1)
+    nan = np.full(n, np.nan)
+    return StaticOptimizationResult(sigma * 1e6, np.zeros((n, 3)), np.full((n, 3), np.nan), status.astype(str),
+                                    primal, nan, np.zeros(n, dtype=int), objective)
+
+
+def static_optimization(moment_arms, torques, areas, stress_min, stress_max, criterion="cubic",
+                        reserve_weight=None) -> StaticOptimizationResult:
+    """Distribute supporting-leg torques into muscle stresses (Eq. 19).
+
+    Parameters
+    ----------
+    moment_arms : (N, 3, 9) [m]; torques : (N, 3) tau'' [N m]; areas : (9,) [m^2]; stress bounds [Pa]
+    criterion : "cubic" | "squared" | "minmax"
+    reserve_weight : penalty on reserve torques (cubic only) or None
+    """
+    if criterion not in CRITERIA:
+        raise JumperError(f"criterion must be one of {CRITERIA}, got {criterion!r}")
+    if reserve_weight is not None and (criterion != "cubic" or not reserve_weight > 0):
+        raise JumperError("reserve torques need criterion 'cubic' and a positive reserve_weight")
+    H = moment_arms * (np.asarray(areas) * 1e6)[None, None, :]  # N m per MPa
+    lo, hi = stress_min / 1e6, stress_max / 1e6
+    b = np.asarray(torques, dtype=float)
+    if len(b) == 0:
+        empty = np.zeros((0, H.shape[2]))
+        return StaticOptimizationResult(empty, np.zeros((0, 3)), np.zeros((0, 3)), np.array([], dtype=str),
+                                        np.zeros(0), np.zeros(0), np.zeros(0, dtype=int), np.zeros(0))
+    if criterion == "cubic":
+        return solve_cubic(H, b, lo, hi, reserve_weight)
+    if criterion == "squared":
+        return solve_squared(H, b, lo, hi)
+    return solve_minmax(H, b, lo, hi)

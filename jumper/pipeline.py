@@ -1,0 +1,137 @@
+"""``jumper.inverse_dynamics``: determinate problem, muscles, static optimization and joint reactions in one call."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from jumper.dynamics import determinate
+from jumper.dynamics.joint_reactions import leg_joint_reactions
+from jumper.dynamics.muscle_paths import WRAPPINGS, leg_muscle_geometry
+from jumper.dynamics.static_optimization import CRITERIA, static_optimization
+from jumper.errors import JumperError
+from jumper.model.kinematics import check_p
+from jumper.model.names import LEG_JOINTS, SUPPORTS
+from jumper.results import InverseDynamicsSolution
+
+FORMULATIONS = ("projected", "full")
+
+
+def support_codes(support, n: int) -> np.ndarray:
+    """Per-frame support codes (N,) (0 flight, 1 right, 2 left) from a label or a length-N sequence of labels."""
+    if isinstance(support, str):
+        labels = [support] * n
+    else:
+        try:
+            labels = list(support)
+        except TypeError:
+            raise JumperError(f"support must be a label or a sequence of labels, got {support!r}") from None
+        if len(labels) != n:
+            raise JumperError(f"support has {len(labels)} labels for {n} frames")
+    codes = np.empty(n, dtype=int)
+    for k, label in enumerate(labels):
+        if label not in SUPPORTS:
+            raise JumperError(f"frame {k}: unknown support label {label!r} (expected one of {SUPPORTS})")
+        codes[k] = SUPPORTS.index(label)
+    return codes
+
+
+def inverse_dynamics(model, p, p_ddot, support, *, formulation="projected", muscles=True, criterion="cubic",
+                     wrapping="always", reserve_weight=None, time=None, synthetic=False) -> InverseDynamicsSolution:
+    """Inverse dynamics of the jumper for N frames (design section 3).
+
+    Parameters
+    ----------
+    model : JumperModel
+    p, p_ddot : array, shape (N, 42) or (42,)
+        Absolute coordinates [m, rad] and their second derivatives [m/s^2, rad/s^2], segment order.
+    support : str or sequence of str
+        "right", "left" or "flight", for all frames or per frame.
+    formulation : "projected" (Eq. 15, default) or "full" (Eq. 13, also fills ``rigid_reactions``)
+    muscles : bool
+        Run the muscle analysis (Eqs. 18-20) on supporting frames when the model has a muscle file.
+    criterion : "cubic" (Eq. 19, sum sigma^3), "squared" or "minmax"
+    wrapping : "always" (literal reading of the paper) or "conditional"
+    reserve_weight : float, optional
+        Add penalized reserve torques so that frames beyond the muscles' capacity stay solvable (reported).
+    time : array (N,), optional
+        Sample times [s], carried into the results.
+    synthetic : bool
+        Mark the results as coming from a synthetic motion (written into every output).
+
+    Returns
+    -------
+    InverseDynamicsSolution
+    """
+    p = check_p(p, "p")
+    p_ddot = check_p(p_ddot, "p_ddot")
+    if p.shape != p_ddot.shape:
+        raise JumperError(f"p has {p.shape[0]} frames but p_ddot has {p_ddot.shape[0]}")
+    if formulation not in FORMULATIONS:
+        raise JumperError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
+    if criterion not in CRITERIA:
+        raise JumperError(f"criterion must be one of {CRITERIA}, got {criterion!r}")
+    if wrapping not in WRAPPINGS[:2]:
+        raise JumperError(f"wrapping must be 'always' or 'conditional', got {wrapping!r}")
+    n = p.shape[0]
+    codes = support_codes(support, n)
+    det = determinate.projected(model, p, p_ddot, codes) if formulation == "projected" else \
+        determinate.full(model, p, p_ddot, codes)
+
+    n_mus = len(model.muscles.muscles) if model.muscles is not None else 9
+    forces = np.full((n, n_mus), np.nan)
+    stresses = np.full((n, n_mus), np.nan)
+    arms = np.full((n, 3, n_mus), np.nan)
+    reactions = np.full((n, 6), np.nan)
+    reserve = np.full((n, 3), np.nan) if reserve_weight is not None else None
+    optimality = np.full((n, 2), np.nan)
+    status = np.where(codes == 0, "flight", "ok").astype(object)
+    do_muscles = muscles and model.muscles is not None
+    if not do_muscles:
+        status[codes != 0] = "no muscle model" if model.muscles is None else "muscles off"
+    F_seg, _ = determinate.segment_loads(model, p_ddot)
+    for side, code in (("right", 1), ("left", 2)):
+        rows = np.flatnonzero(codes == code)
+        if rows.size == 0:
+            continue
+        R = det.ground_reaction[rows, :2]
+        if not do_muscles:
+            continue
+        geo = leg_muscle_geometry(model, det.joint_positions[rows], det.theta[rows], side, wrapping)
+        tau = det.joint_torques[rows][:, list(LEG_JOINTS[side])]
+        ms = model.muscles
+        so = static_optimization(geo.moment_arms, tau, ms.areas, ms.stress_min, ms.stress_max, criterion,
+                                 reserve_weight)
+        F_m = so.sigma * ms.areas
+        arms[rows] = geo.moment_arms
+        stresses[rows] = so.sigma
+        forces[rows] = F_m
+        status[rows] = so.status
+        optimality[rows] = np.column_stack((so.primal_residual, so.dual_residual))
+        if reserve is not None:
+            reserve[rows] = so.reserve
+        seg_forces = geo.segment_forces(np.nan_to_num(F_m))
+        lam = leg_joint_reactions(model, side, F_seg[rows], R, seg_forces)
+        lam[so.status != "ok"] = np.nan
+        reactions[rows] = lam
+    return InverseDynamicsSolution(
+        model=model,
+        support=np.array(SUPPORTS, dtype=object)[codes].astype(str),
+        ground_reaction=det.ground_reaction,
+        residual=det.residual,
+        joint_torques=det.joint_torques,
+        muscle_forces=forces,
+        moment_arms=arms,
+        joint_reactions=reactions,
+        status=status.astype(str),
+        contact_point=det.contact_point,
+        q=det.q,
+        constraint_violation=det.constraint_violation,
+        time=None if time is None else np.asarray(time, dtype=float),
+        rigid_reactions=det.rigid_reactions,
+        muscle_stresses=stresses,
+        reserve_torques=reserve,
+        optimality=optimality,
+        formulation=formulation,
+        synthetic=synthetic,
+        extra={"joint_positions": det.joint_positions, "theta": det.theta, "Q": det.Q},
+    )

@@ -1,0 +1,42 @@
+import numpy as np
+import pytest
+
+import jumper
+from jumper.model.kinematics import p_from_q, rigid_velocity_acceleration
+
+
+@pytest.fixture(scope="session")
+def model():
+    return jumper.load_model()
+
+
+def random_state(model, n, seed, spread=1.0):
+    """Random consistent (q, v, a) and the matching (p, p_dot, p_ddot): seeded."""
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-spread, spread, size=(n, 16))
+    q[:, :2] *= 3.0
+    v = rng.normal(size=(n, 16))
+    a = rng.normal(size=(n, 16)) * 5.0
+    p = p_from_q(model, q)
+    p_dot, p_ddot = rigid_velocity_acceleration(model, q, v, a)
+    return q, v, a, p, p_dot, p_ddot
+
+
+def standing_angles(model):
+    """Segment angles of the upright posture: all segments vertical (x down), soles level."""
+    from jumper.model.anthropometry import read_anthropometry, standing_foot_angle
+
+    theta = np.full(14, -np.pi / 2)
+    beta = standing_foot_angle(read_anthropometry(jumper.model.loading.MODELS_DIR / "blajer2013_subject.toml"))
+    theta[[10, 13]] = beta
+    return theta
+
+
+def p_from_angles(model, theta, T=(0.0, 0.0)):
+    from jumper.model.kinematics import joint_and_com_positions
+
+    theta = np.atleast_2d(theta)
+    O, C = joint_and_com_positions(model, np.tile(np.asarray(T, float), (len(theta), 1)), theta)
+    p = np.empty((len(theta), 42))
+    p[:, 0::3], p[:, 1::3], p[:, 2::3] = C[:, :, 0], C[:, :, 1], theta
+    return p
