@@ -40,3 +40,39 @@ def p_from_angles(model, theta, T=(0.0, 0.0)):
     p = np.empty((len(theta), 42))
     p[:, 0::3], p[:, 1::3], p[:, 2::3] = C[:, :, 0], C[:, :, 1], theta
     return p
+
+
+def gentle_state(model, n, seed):
+    """Near-standing postures with slow motion (feasible for the muscles): seeded (q, v, a, p, p_dot, p_ddot)."""
+    from jumper.model.kinematics import q_from_p
+
+    rng = np.random.default_rng(seed)
+    q0, _ = q_from_p(model, p_from_angles(model, standing_angles(model)))
+    q = q0 + rng.normal(scale=0.1, size=(n, 16))
+    q = np.stack([_balance(model, qk) for qk in q])
+    v = rng.normal(scale=0.3, size=(n, 16))
+    a = rng.normal(scale=0.5, size=(n, 16))
+    p = p_from_q(model, q)
+    p_dot, p_ddot = rigid_velocity_acceleration(model, q, v, a)
+    return q, v, a, p, p_dot, p_ddot
+
+
+def _balance(model, q, side="right"):
+    """Turn the whole body about T until the centre of mass is above P of ``side`` (a posture one can hold)."""
+    from scipy.optimize import brentq
+
+    from jumper.model.kinematics import joint_and_com_positions, point_position, segment_angles
+
+    foot = 10 if side == "right" else 13
+
+    def offset(d):
+        qq = q.copy()
+        qq[2] += d
+        theta = segment_angles(model, qq[None])
+        O, C = joint_and_com_positions(model, qq[None, :2], theta)
+        P = point_position(model, O, theta, foot, model.contact_xy[side])
+        return (C[0, :, 0] * model.masses).sum() / model.mass - P[0, 0]
+
+    out = q.copy()
+    out[2] += brentq(offset, -1.2, 1.2, xtol=1e-12)
+    return out

@@ -27,9 +27,11 @@ import numpy as np
 from jumper.errors import JumperError
 
 CRITERIA = ("cubic", "squared", "minmax")
-TOLERANCE = 1e-9
+TOLERANCE = 1e-11
 """Torque-balance tolerance of the cubic solver, relative to (1 + |tau''|) [N m]."""
 MAX_ITERATIONS = 100
+BOUND_CURVATURE = 1e-6
+"""Relative curvature given to stresses at a bound in the Newton matrix (see :func:`solve_cubic`)."""
 
 
 @dataclass
@@ -62,8 +64,29 @@ def _box_minimizer(w, lo, hi):
     return np.clip(np.sqrt(np.maximum(w, 0.0) / 3.0), lo, hi)
 
 
+def _solve3(A, r):
+    """Solve a batch of symmetric 3 x 3 systems A x = r (Cramer's rule: faster than LAPACK for tiny systems)."""
+    a, b_, c = A[:, 0, 0], A[:, 0, 1], A[:, 0, 2]
+    d, e, f = A[:, 1, 1], A[:, 1, 2], A[:, 2, 2]
+    c00, c01, c02 = d * f - e * e, c * e - b_ * f, b_ * e - c * d
+    c11, c12, c22 = a * f - c * c, b_ * c - a * e, a * d - b_ * b_
+    det = a * c00 + b_ * c01 + c * c02
+    x0 = c00 * r[:, 0] + c01 * r[:, 1] + c02 * r[:, 2]
+    x1 = c01 * r[:, 0] + c11 * r[:, 1] + c12 * r[:, 2]
+    x2 = c02 * r[:, 0] + c12 * r[:, 1] + c22 * r[:, 2]
+    return np.stack((x0, x1, x2), axis=1) / det[:, None]
+
+
+def _matvec(H, x):
+    return (H @ x[..., None])[..., 0]
+
+
+def _rmatvec(H, y):
+    return (y[:, None, :] @ H)[:, 0, :]
+
+
 def _dual_value(mu, H, b, lo, hi, c_res):
-    w = np.einsum("nkm,nk->nm", H, mu)
+    w = _rmatvec(H, mu)
     s = _box_minimizer(w, lo, hi)
     g = np.sum(s**3 - w * s, axis=1) + np.sum(mu * b, axis=1)
     if c_res is not None:
@@ -118,19 +141,28 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
     eye = np.eye(k)
     for it in range(max_iter):
         rho = mu / (2 * c) if c is not None else 0.0
-        grad = b - np.einsum("nkm,nm->nk", H, s) - rho
+        grad = b - _matvec(H, s) - rho
         active = np.abs(grad).max(axis=1) > tol * scale
         if not active.any():
             break
         idx = np.flatnonzero(active)
         Ha, sa = H[idx], s[idx]
         free = (sa > lo) & (sa < hi)
-        dsdw = np.where(free, 1.0 / (6.0 * np.maximum(sa, 1e-300)), 0.0)
-        hess = np.einsum("nkm,nm,njm->nkj", Ha, dsdw, Ha)
+        # semismooth Newton: at a bound the box minimizer is flat (derivative 0); where the free stresses do not
+        # span the three torques, a small positive curvature on the bounded ones keeps the 3 x 3 system definite,
+        # so every step is an ascent direction of the concave dual
+        inv = 1.0 / (6.0 * np.maximum(sa, lo))
+        hess = (Ha * np.where(free, inv, 0.0)[:, None, :]) @ np.swapaxes(Ha, 1, 2)
         if c is not None:
             hess = hess + eye / (2 * c)
+        tr = np.trace(hess, axis1=1, axis2=2) / k
+        weak = np.linalg.det(hess) <= 1e-9 * tr**k
+        if weak.any():
+            bound_part = (Ha[weak] * np.where(free[weak], 0.0, BOUND_CURVATURE * inv[weak])[:, None, :]) \
+                @ np.swapaxes(Ha[weak], 1, 2)
+            hess[weak] += bound_part
         reg = 1e-12 * (np.trace(hess, axis1=1, axis2=2)[:, None, None] + 1e-12) * eye
-        step = np.linalg.solve(hess + reg, grad[idx][..., None])[..., 0]
+        step = _solve3(hess + reg, grad[idx]) if k == 3 else np.linalg.solve(hess + reg, grad[idx][..., None])[..., 0]
         # backtracking on the concave dual: accept the largest t in 1, 1/2, ... that increases it
         t = np.ones(len(idx))
         mu_new = mu[idx] + step

@@ -1,0 +1,140 @@
+"""Static optimization (Eq. 19): KKT, agreement with SLSQP, the Eq. 18 form, infeasible frames, other criteria."""
+
+import numpy as np
+import pytest
+from conftest import gentle_state
+from scipy.optimize import minimize
+
+import jumper
+from jumper.dynamics.static_optimization import kkt_residuals, solve_cubic, static_optimization
+
+AREAS_MM2 = np.array([4200, 9500, 9200, 6600, 18500, 800, 4000, 6600, 9000])  # Table 2
+
+
+def random_problems(n, seed):
+    """Feasible problems built from known interior stresses and realistic moment arms [MPa units]."""
+    rng = np.random.default_rng(seed)
+    arms = rng.normal(scale=0.04, size=(n, 3, 9))
+    H = arms * AREAS_MM2  # N m per MPa
+    sigma = rng.uniform(0.01, 0.6, size=(n, 9))
+    return H, np.einsum("nkm,nm->nk", H, sigma)
+
+
+def slsqp(H, b, objective="cubic", lo=0.01, hi=0.6):
+    f = {"cubic": (lambda s: np.sum(s**3), lambda s: 3 * s**2),
+         "squared": (lambda s: np.sum(s**2), lambda s: 2 * s)}[objective]
+    res = minimize(f[0], np.full(9, 0.3), jac=f[1], method="SLSQP", bounds=[(lo, hi)] * 9,
+                   constraints=[{"type": "eq", "fun": lambda s: H @ s - b, "jac": lambda s: H}],
+                   options={"ftol": 1e-13, "maxiter": 1000})
+    assert res.success, res.message
+    return res.x
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_kkt_on_random_feasible_problems(seed):
+    H, b = random_problems(300, seed)
+    r = solve_cubic(H, b, 0.01, 0.6)
+    assert np.all(r.status == "ok")
+    primal, dual = kkt_residuals(H, b, r.sigma / 1e6, r.mu, 0.01, 0.6)
+    assert np.all(primal <= 1e-8 * (1 + np.abs(b).max(axis=1)))  # torque balance [N m]
+    assert np.all(dual <= 1e-8)  # stationarity and multiplier signs [MPa^2]
+    assert np.all((r.sigma >= 0.01e6 - 1e-6) & (r.sigma <= 0.6e6 + 1e-6))
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_agrees_with_slsqp(seed):
+    H, b = random_problems(15, seed)
+    r = solve_cubic(H, b, 0.01, 0.6)
+    for k in range(15):
+        assert np.abs(r.sigma[k] / 1e6 - slsqp(H[k], b[k])).max() < 1e-6  # MPa
+
+
+def test_eq18_form_has_the_same_solution(model):
+    """G tau'' = H sigma (Eq. 18, with the paper's G and H) solved by SLSQP gives our solution."""
+    from jumper.dynamics.paper_matrices import B_tau_matrix, D_matrix, mass_matrix
+    from jumper.model.kinematics import joint_and_com_positions, segment_angles
+
+    q, v, a, p, _, p_ddot = gentle_state(model, 3, 8)
+    sol = jumper.inverse_dynamics(model, p, p_ddot, "right")
+    assert np.all(sol.status == "ok"), sol.status
+    from jumper.dynamics.muscle_paths import leg_muscle_geometry
+
+    theta = segment_angles(model, q)
+    O, C = joint_and_com_positions(model, q[:, :2], theta)
+    geo = leg_muscle_geometry(model, O, theta, "right")
+    B_sigma = geo.B_sigma(model, C, model.muscles.areas)
+    for k in range(3):
+        D = D_matrix(model, p[k])
+        Mbar_inv = np.linalg.inv(D.T @ mass_matrix(model) @ D)
+        Btt = B_tau_matrix(model)[:, [7, 8, 9]]
+        G = Btt.T @ D @ Mbar_inv @ D.T @ Btt
+        Hp = Btt.T @ D @ Mbar_inv @ D.T @ B_sigma[k] * 1e6  # per MPa
+        rhs = G @ sol.joint_torques[k, [7, 8, 9]]
+        x = slsqp(Hp, rhs)
+        assert np.abs(x - sol.muscle_stresses[k] / 1e6).max() < 1e-6
+        # and the identity behind it: H = G R A
+        assert np.allclose(Hp, G @ (sol.moment_arms[k] * model.muscles.areas * 1e6), rtol=1e-9, atol=1e-9)
+
+
+def test_infeasible_frames_are_flagged_not_clipped():
+    H, b = random_problems(6, 9)
+    b[[1, 4]] *= 50.0  # beyond what the muscles can give at 0.6 MPa
+    r = solve_cubic(H, b, 0.01, 0.6)
+    assert list(r.status) == ["ok", "infeasible", "ok", "ok", "infeasible", "ok"]
+    assert np.isnan(r.sigma[[1, 4]]).all() and np.isfinite(r.sigma[[0, 2, 3, 5]]).all()
+
+
+def test_reserve_torques_make_infeasible_frames_solvable_and_are_reported():
+    H, b = random_problems(4, 10)
+    b[2] *= 50.0
+    r = solve_cubic(H, b, 0.01, 0.6, reserve_weight=1e3)
+    assert np.all(r.status == "ok")
+    made = np.einsum("nkm,nm->nk", H, r.sigma / 1e6) + r.reserve
+    assert np.abs(made - b).max() < 1e-6 * np.abs(b).max()
+    assert np.abs(r.reserve[2]).max() > 10.0  # N m: the reserve does real work on the infeasible frame
+    assert np.abs(r.reserve[[0, 1, 3]]).max() < 1.0  # and little where the muscles suffice
+
+
+def test_squared_criterion_matches_slsqp():
+    H, b = random_problems(8, 11)
+    r = static_optimization(H / AREAS_MM2 * 1e-6 * 1e6, b, AREAS_MM2 * 1e-6, 0.01e6, 0.6e6, "squared")
+    assert np.all(r.status == "ok")
+    for k in range(8):
+        assert np.abs(r.sigma[k] / 1e6 - slsqp(H[k], b[k], "squared")).max() < 1e-6
+
+
+def test_minmax_criterion_finds_the_smallest_peak():
+    from scipy.optimize import linprog
+
+    H, b = random_problems(5, 12)
+    r = static_optimization(H / AREAS_MM2, b, AREAS_MM2 * 1e-6, 0.01e6, 0.6e6, "minmax")
+    for k in range(5):
+        c = np.r_[np.zeros(9), 1.0]
+        lp = linprog(c, A_ub=np.hstack((np.eye(9), -np.ones((9, 1)))), b_ub=np.zeros(9),
+                     A_eq=np.hstack((H[k], np.zeros((3, 1)))), b_eq=b[k], bounds=[(0.01, 0.6)] * 10)
+        assert r.sigma[k].max() / 1e6 == pytest.approx(lp.x[-1], abs=1e-7)
+        assert np.abs(H[k] @ (r.sigma[k] / 1e6) - b[k]).max() < 1e-6
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"criterion": "quartic"}, "criterion must be one of"),  # unknown criterion
+        ({"criterion": "squared", "reserve_weight": 1.0}, "reserve torques need criterion 'cubic'"),
+        ({"reserve_weight": -1.0}, "positive reserve_weight"),  # a negative penalty makes no sense
+    ],
+)
+def test_bad_options(kwargs, message):
+    H, b = random_problems(2, 13)
+    with pytest.raises(jumper.JumperError, match=message):
+        static_optimization(H / AREAS_MM2, b, AREAS_MM2 * 1e-6, 0.01e6, 0.6e6, **kwargs)
+
+
+def test_pipeline_torques_are_reproduced_by_the_muscles(model):
+    _, _, _, p, _, p_ddot = gentle_state(model, 20, 14)
+    support = ["right"] * 10 + ["left"] * 10
+    sol = jumper.inverse_dynamics(model, p, p_ddot, support, reserve_weight=None)
+    ok = sol.status == "ok"
+    assert ok.sum() >= 1
+    assert np.nanmax(sol.torque_balance_error()[ok]) < 1e-7
+    assert np.all(np.isnan(sol.muscle_forces[~ok])) and np.all(np.isin(sol.status[~ok], ["infeasible"]))
