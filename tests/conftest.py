@@ -42,14 +42,14 @@ def p_from_angles(model, theta, T=(0.0, 0.0)):
     return p
 
 
-def gentle_state(model, n, seed):
+def gentle_state(model, n, seed, side="right"):
     """Near-standing postures with slow motion (feasible for the muscles): seeded (q, v, a, p, p_dot, p_ddot)."""
     from jumper.model.kinematics import q_from_p
 
     rng = np.random.default_rng(seed)
     q0, _ = q_from_p(model, p_from_angles(model, standing_angles(model)))
     q = q0 + rng.normal(scale=0.1, size=(n, 16))
-    q = np.stack([_balance(model, qk) for qk in q])
+    q = np.stack([_balance(model, qk, side) for qk in q])
     v = rng.normal(scale=0.3, size=(n, 16))
     a = rng.normal(scale=0.5, size=(n, 16))
     p = p_from_q(model, q)
