@@ -226,4 +226,16 @@
     <child link="left_toe"/>
     <origin xyz="0.22476 0.0247 0" rpy="0 0 0"/>
   </joint>
+  <link name="right_hand_tip"/>
+  <joint name="right_hand_tip_joint" type="fixed">
+    <parent link="right_forearm"/>
+    <child link="right_hand_tip"/>
+    <origin xyz="0.32 0 0" rpy="0 0 0"/>
+  </joint>
+  <link name="left_hand_tip"/>
+  <joint name="left_hand_tip_joint" type="fixed">
+    <parent link="left_forearm"/>
+    <child link="left_hand_tip"/>
+    <origin xyz="0.32 0 0" rpy="0 0 0"/>
+  </joint>
 </robot>

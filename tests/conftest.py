@@ -58,21 +58,6 @@ def gentle_state(model, n, seed, side="right"):
 
 
 def _balance(model, q, side="right"):
-    """Turn the whole body about T until the centre of mass is above P of ``side`` (a posture one can hold)."""
-    from scipy.optimize import brentq
+    from jumper.model.postures import balance_over_contact
 
-    from jumper.model.kinematics import joint_and_com_positions, point_position, segment_angles
-
-    foot = 10 if side == "right" else 13
-
-    def offset(d):
-        qq = q.copy()
-        qq[2] += d
-        theta = segment_angles(model, qq[None])
-        O, C = joint_and_com_positions(model, qq[None, :2], theta)
-        P = point_position(model, O, theta, foot, model.contact_xy[side])
-        return (C[0, :, 0] * model.masses).sum() / model.mass - P[0, 0]
-
-    out = q.copy()
-    out[2] += brentq(offset, -1.2, 1.2, xtol=1e-12)
-    return out
+    return balance_over_contact(model, q, side)

@@ -127,26 +127,41 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
     H : (N, 3, 9) moment arms times areas [N m / MPa]; b : (N, 3) torques [N m]; lo, hi : bounds [MPa]
     reserve_weight : float or None
         Penalty c on reserve torques (cost c sum rho^2); None: no reserves, infeasible frames flagged.
+    tol : float
+        Torque-balance tolerance relative to 1 + |b| [N m].
+    max_iter : int
+        Newton iterations at most.
     """
     n, k, m = H.shape
     c = reserve_weight
+    eye = np.eye(k)
+    HT = np.swapaxes(H, 1, 2)
+    HHt = H @ HT
+    solve = _solve3 if k == 3 else (lambda A, r: np.linalg.solve(A, r[..., None])[..., 0])
     # start: least-norm stresses lifted into the box, then the multipliers that make them stationary
-    s0 = np.clip(np.einsum("nmk,nk->nm", np.linalg.pinv(H), b), lo, hi)
-    s0 = np.maximum(s0, 0.5 * (lo + hi) * 0.1 + lo)
-    mu = np.einsum("nkm,nm->nk", np.linalg.pinv(np.swapaxes(H, 1, 2)), 3 * s0**2)
+    s0 = np.clip(_rmatvec(H, solve(HHt, b)), lo, hi)
+    s0 = np.maximum(s0, lo + 0.05 * (hi - lo))
+    mu = solve(HHt, _matvec(H, 3 * s0**2))
     g, s = _dual_value(mu, H, b, lo, hi, c)
     iterations = np.zeros(n, dtype=int)
     scale = 1.0 + np.abs(b).max(axis=1)
-    active = np.ones(n, dtype=bool)
-    eye = np.eye(k)
-    for it in range(max_iter):
-        rho = mu / (2 * c) if c is not None else 0.0
-        grad = b - _matvec(H, s) - rho
-        active = np.abs(grad).max(axis=1) > tol * scale
-        if not active.any():
+    certified = np.zeros(n, dtype=bool)
+    idx = np.arange(n)
+    for _ in range(max_iter):
+        Ha, sa, mua, ba = H[idx], s[idx], mu[idx], b[idx]
+        rho = mua / (2 * c) if c is not None else 0.0
+        grad = ba - _matvec(Ha, sa) - rho
+        keep = np.abs(grad).max(axis=1) > tol * scale[idx]
+        if c is None:
+            # Farkas certificate: mu^T b > max over the box of mu^T H sigma proves that no stress can do it
+            w = _rmatvec(Ha, mua)
+            reach = np.sum(np.maximum(lo * w, hi * w), axis=1)
+            proof = keep & (np.sum(mua * ba, axis=1) - reach > 1e-9 * np.abs(mua).max(axis=1) * scale[idx])
+            certified[idx[proof]] = True
+            keep &= ~proof
+        if not keep.any():
             break
-        idx = np.flatnonzero(active)
-        Ha, sa = H[idx], s[idx]
+        idx, Ha, sa, mua, ba, grad = idx[keep], Ha[keep], sa[keep], mua[keep], ba[keep], grad[keep]
         free = (sa > lo) & (sa < hi)
         # semismooth Newton: at a bound the box minimizer is flat (derivative 0); where the free stresses do not
         # span the three torques, a small positive curvature on the bounded ones keeps the 3 x 3 system definite,
@@ -158,29 +173,30 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
         tr = np.trace(hess, axis1=1, axis2=2) / k
         weak = np.linalg.det(hess) <= 1e-9 * tr**k
         if weak.any():
-            bound_part = (Ha[weak] * np.where(free[weak], 0.0, BOUND_CURVATURE * inv[weak])[:, None, :]) \
-                @ np.swapaxes(Ha[weak], 1, 2)
-            hess[weak] += bound_part
-        reg = 1e-12 * (np.trace(hess, axis1=1, axis2=2)[:, None, None] + 1e-12) * eye
-        step = _solve3(hess + reg, grad[idx]) if k == 3 else np.linalg.solve(hess + reg, grad[idx][..., None])[..., 0]
-        # backtracking on the concave dual: accept the largest t in 1, 1/2, ... that increases it
+            hw = Ha[weak]
+            hess[weak] += (hw * np.where(free[weak], 0.0, BOUND_CURVATURE * inv[weak])[:, None, :]) \
+                @ np.swapaxes(hw, 1, 2)
+        step = solve(hess, grad)
+        # backtracking on the concave dual: accept the largest t in 1, 1/2, ... that does not decrease it
         t = np.ones(len(idx))
-        mu_new = mu[idx] + step
-        g_new, s_new = _dual_value(mu_new, Ha, b[idx], lo, hi, c)
+        ga = g[idx]
+        mu_new = mua + step
+        g_new, s_new = _dual_value(mu_new, Ha, ba, lo, hi, c)
         for _ in range(40):
-            bad = g_new < g[idx] - 1e-14 * (1 + np.abs(g[idx]))
+            bad = g_new < ga - 1e-14 * (1 + np.abs(ga))
             if not bad.any():
                 break
             t[bad] *= 0.5
-            mu_try = mu[idx][bad] + t[bad, None] * step[bad]
-            g_try, s_try = _dual_value(mu_try, Ha[bad], b[idx][bad], lo, hi, c)
+            mu_try = mua[bad] + t[bad, None] * step[bad]
+            g_try, s_try = _dual_value(mu_try, Ha[bad], ba[bad], lo, hi, c)
             mu_new[bad], g_new[bad], s_new[bad] = mu_try, g_try, s_try
         mu[idx], g[idx], s[idx] = mu_new, g_new, s_new
         iterations[idx] += 1
     reserve = mu / (2 * c) if c is not None else np.zeros((n, k))
     primal, dual = kkt_residuals(H, b, s, mu, lo, hi, reserve if c is not None else None)
     status = np.where(primal <= tol * scale * 10, "ok", "not converged").astype(object)
-    for f in np.flatnonzero(status != "ok"):
+    status[certified] = "infeasible"
+    for f in np.flatnonzero(status == "not converged"):
         if c is None and not _feasible(H[f], b[f], lo, hi):
             status[f] = "infeasible"
     sigma = s.copy()

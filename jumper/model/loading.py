@@ -57,6 +57,8 @@ class JumperModel:
         m_i [kg] and J_Ci [kg m^2].
     contact_xy, heel_xy, toe_xy : dict of ndarray, shape (2,)
         Points of each foot in the foot frame [m] (heel and toe may be NaN if the URDF has no landmarks).
+    hand_xy : dict of ndarray, shape (2,)
+        Hand tip in the forearm frame [m] (link ``<side>_hand_tip``; NaN if absent).
     hinge_sign : ndarray, shape (13,)
         +1 if the URDF hinge axis is +Z, -1 if -Z (Pinocchio's coordinate is then minus the +Z angle).
     hinge_v_index : ndarray, shape (13,)
@@ -79,6 +81,7 @@ class JumperModel:
     contact_xy: dict[str, np.ndarray]
     heel_xy: dict[str, np.ndarray]
     toe_xy: dict[str, np.ndarray]
+    hand_xy: dict[str, np.ndarray]
     hinge_sign: np.ndarray
     hinge_v_index: np.ndarray
     muscles: object | None = None
@@ -228,6 +231,7 @@ def load_model(path: str | Path | None = None) -> JumperModel:
     contact = {s: point(f) for s, f in CONTACT_FRAMES.items()}
     heel = {s: point(LANDMARK_FRAMES[s][0]) for s in CONTACT_FRAMES}
     toe = {s: point(LANDMARK_FRAMES[s][1]) for s in CONTACT_FRAMES}
+    hand = {s: point(f"{s}_hand_tip") for s in CONTACT_FRAMES}
     hinge_v = np.array([pm.idx_vs[pm.getJointId(n)] for n in JOINT_NAMES])
     # add a frame at every segment's centre of mass (name "<segment>_com"), for Jacobians and external forces
     for i, name in enumerate(SEGMENT_NAMES):
@@ -251,6 +255,7 @@ def load_model(path: str | Path | None = None) -> JumperModel:
         contact_xy=contact,
         heel_xy=heel,
         toe_xy=toe,
+        hand_xy=hand,
         hinge_sign=checks["sign"],
         hinge_v_index=hinge_v,
     )

@@ -65,6 +65,17 @@ def urdf_text(anthropometry: Anthropometry) -> str:
                 f'    <origin xyz="{_f(x)} {_f(y)} 0" rpy="0 0 0"/>',
                 "  </joint>",
             ]
+    for s in a.segments:
+        if s.name.endswith("_forearm"):
+            side = s.name.split("_")[0]
+            lines += [
+                f'  <link name="{side}_hand_tip"/>',
+                f'  <joint name="{side}_hand_tip_joint" type="fixed">',
+                f'    <parent link="{s.name}"/>',
+                f'    <child link="{side}_hand_tip"/>',
+                f'    <origin xyz="{_f(s.length)} 0 0" rpy="0 0 0"/>',
+                "  </joint>",
+            ]
     lines.append("</robot>")
     return "\n".join(lines) + "\n"
 

@@ -1,0 +1,111 @@
+"""Base points (joint centres and segment tips) to the paper's absolute coordinates p (Sect. 4.2).
+
+Each segment is defined by two base points: its proximal joint (the head: the head top T) and a distal point
+whose location in the link frame the model gives (the next joint on the chain, the hand tip, the foot's P). The
+segment angle is that of the proximal-to-distal line (corrected for a distal point off the xi axis); when the
+measured distance differs from the model's, the centre-of-mass location xi_C is scaled by their ratio (eta_C is
+not scaled), as the paper does.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from jumper.errors import JumperError
+from jumper.model.names import N_SEGMENTS
+
+BASE_POINTS: tuple[str, ...] = (
+    "head_top", "neck", "thorax", "lumbar", "right_shoulder", "right_elbow", "right_hand", "left_shoulder",
+    "left_elbow", "left_hand", "right_hip", "right_knee", "right_ankle", "right_ball", "left_hip", "left_knee",
+    "left_ankle", "left_ball",
+)
+"""The 18 base points: 13 joints (both hips) and the tips T, hands and balls of the feet (the points P)."""
+
+# segment -> (proximal base point(s), distal base point(s)); a tuple means the midpoint of the points
+SEGMENT_POINTS: tuple[tuple[tuple[str, ...], tuple[str, ...]], ...] = (
+    (("head_top",), ("neck",)),
+    (("neck",), ("thorax",)),
+    (("thorax",), ("lumbar",)),
+    (("lumbar",), ("right_hip", "left_hip")),
+    (("right_shoulder",), ("right_elbow",)),
+    (("right_elbow",), ("right_hand",)),
+    (("left_shoulder",), ("left_elbow",)),
+    (("left_elbow",), ("left_hand",)),
+    (("right_hip",), ("right_knee",)),
+    (("right_knee",), ("right_ankle",)),
+    (("right_ankle",), ("right_ball",)),
+    (("left_hip",), ("left_knee",)),
+    (("left_knee",), ("left_ankle",)),
+    (("left_ankle",), ("left_ball",)),
+)
+
+
+def distal_points(model) -> np.ndarray:
+    """Location (14, 2) [m] of each segment's distal base point in its link frame."""
+    out = np.zeros((N_SEGMENTS, 2))
+    chain = {0: 1, 1: 2, 2: 3, 3: 8, 4: 5, 6: 7, 8: 9, 9: 10, 11: 12, 12: 13}
+    for i, child in chain.items():
+        out[i] = model.joint_xy[child]
+    for i, side in ((5, "right"), (7, "left")):
+        if not np.all(np.isfinite(model.hand_xy[side])):
+            raise JumperError(f"{model.urdf_path}: no '{side}_hand_tip' link: cannot place the hand base point")
+        out[i] = model.hand_xy[side]
+    out[10], out[13] = model.contact_xy["right"], model.contact_xy["left"]
+    return out
+
+
+def base_points_to_p(model, points: dict[str, np.ndarray], scale_com: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Absolute coordinates p (N, 42) from base-point trajectories {name: (N, 2)} [m].
+
+    Returns p and the measured/model length ratio (N, 14) of every segment.
+    """
+    missing = [n for n in BASE_POINTS if n not in points]
+    if missing:
+        raise JumperError(f"base points missing: {', '.join(missing)}")
+    n = len(points["head_top"])
+    distal = distal_points(model)
+    model_len = np.linalg.norm(distal, axis=1)
+    offset = np.arctan2(distal[:, 1], distal[:, 0])
+    p = np.empty((n, 3 * N_SEGMENTS))
+    ratio = np.empty((n, N_SEGMENTS))
+    for i, (prox, dist) in enumerate(SEGMENT_POINTS):
+        a = np.mean([np.asarray(points[k], float) for k in prox], axis=0)
+        b = np.mean([np.asarray(points[k], float) for k in dist], axis=0)
+        d = b - a
+        length = np.linalg.norm(d, axis=1)
+        if np.any(length < 1e-6):
+            f = int(np.argmax(length < 1e-6))
+            raise JumperError(f"frame {f}: base points of segment {model.segment_names[i]} coincide")
+        theta = np.unwrap(np.arctan2(d[:, 1], d[:, 0]) - offset[i])
+        s = length / model_len[i] if scale_com else np.ones(n)
+        cx, cy = model.com_xy[i, 0] * s, np.full(n, model.com_xy[i, 1])
+        c, sn = np.cos(theta), np.sin(theta)
+        p[:, 3 * i] = a[:, 0] + c * cx - sn * cy
+        p[:, 3 * i + 1] = a[:, 1] + sn * cx + c * cy
+        p[:, 3 * i + 2] = theta
+        ratio[:, i] = length / model_len[i]
+    return p, ratio
+
+
+def p_to_base_points(model, q: np.ndarray) -> dict[str, np.ndarray]:
+    """Base-point trajectories {name: (N, 2)} [m] of a configuration q (N, 16): the inverse of the above."""
+    from jumper.model.kinematics import joint_and_com_positions, point_position, segment_angles
+
+    theta = segment_angles(model, q)
+    O, _ = joint_and_com_positions(model, q[:, :2], theta)
+    distal = distal_points(model)
+    pts = {"head_top": O[:, 0]}
+    names = {1: "neck", 2: "thorax", 3: "lumbar", 4: "right_shoulder", 5: "right_elbow", 6: "left_shoulder",
+             7: "left_elbow", 8: "right_hip", 9: "right_knee", 10: "right_ankle", 11: "left_hip", 12: "left_knee",
+             13: "left_ankle"}
+    for i, name in names.items():
+        pts[name] = O[:, i]
+    pts["right_hand"] = point_position(model, O, theta, 5, distal[5])
+    pts["left_hand"] = point_position(model, O, theta, 7, distal[7])
+    pts["right_ball"] = point_position(model, O, theta, 10, distal[10])
+    pts["left_ball"] = point_position(model, O, theta, 13, distal[13])
+    for side, foot in (("right", 10), ("left", 13)):
+        if np.all(np.isfinite(model.heel_xy[side])):
+            pts[f"{side}_heel"] = point_position(model, O, theta, foot, model.heel_xy[side])
+            pts[f"{side}_toe"] = point_position(model, O, theta, foot, model.toe_xy[side])
+    return {k: pts[k] for k in list(BASE_POINTS) + [k for k in pts if k not in BASE_POINTS]}

@@ -1,0 +1,90 @@
+"""Smoothing and differentiation of sampled coordinates (Blajer 2013, Sect. 4.2).
+
+* :func:`butterworth` - zero-phase low-pass Butterworth (default 2nd order, 10 Hz, as in the paper), applied
+  forward and backward (``scipy.signal.filtfilt``; the effective response is then 4th order with the cut-off
+  attenuated to -6 dB). Edges: the signal is extended by odd reflection about its end values over
+  ``3 * max(len(a), len(b))`` samples (filtfilt's ``padtype="odd"``), which preserves the end value and slope.
+* :func:`second_difference` - Eq. 21, central second differences; the first and last samples use the second-order
+  one-sided formula, so no frame is dropped.
+* :func:`smoothing_spline` - an alternative: cubic smoothing splines with a roughness penalty chosen by generalized
+  cross-validation (``scipy.interpolate.make_smoothing_spline``), differentiated analytically.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from jumper.errors import JumperError
+
+
+def butterworth(x: np.ndarray, rate: float, cutoff: float = 10.0, order: int = 2) -> np.ndarray:
+    """Zero-phase low-pass filter along axis 0; x (N, ...) sampled at ``rate`` [Hz], ``cutoff`` [Hz]."""
+    from scipy.signal import butter, filtfilt
+
+    x = np.asarray(x, dtype=float)
+    if not (0 < cutoff < rate / 2):
+        raise JumperError(f"cut-off {cutoff} Hz must lie between 0 and the Nyquist frequency {rate / 2} Hz")
+    b, a = butter(order, cutoff / (rate / 2))
+    pad = 3 * max(len(a), len(b))
+    if len(x) <= pad:
+        raise JumperError(f"{len(x)} samples are too few to filter (need more than {pad})")
+    return filtfilt(b, a, x, axis=0, padtype="odd", padlen=pad)
+
+
+def second_difference(x: np.ndarray, dt: float) -> np.ndarray:
+    """Eq. 21: (x[k+1] - 2 x[k] + x[k-1]) / dt^2 along axis 0; one-sided 2nd-order formulas at the ends."""
+    x = np.asarray(x, dtype=float)
+    if len(x) < 4:
+        raise JumperError(f"{len(x)} samples are too few for second differences (need 4)")
+    out = np.empty_like(x)
+    out[1:-1] = (x[2:] - 2 * x[1:-1] + x[:-2]) / dt**2
+    out[0] = (2 * x[0] - 5 * x[1] + 4 * x[2] - x[3]) / dt**2
+    out[-1] = (2 * x[-1] - 5 * x[-2] + 4 * x[-3] - x[-4]) / dt**2
+    return out
+
+
+def first_difference(x: np.ndarray, dt: float) -> np.ndarray:
+    """Central first differences along axis 0 (``numpy.gradient``, 2nd-order at the ends)."""
+    return np.gradient(np.asarray(x, dtype=float), dt, axis=0, edge_order=2)
+
+
+def smoothing_spline(x: np.ndarray, t: np.ndarray, lam: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Smoothed values and second derivatives along axis 0 by cubic smoothing splines (GCV if ``lam`` is None)."""
+    from scipy.interpolate import make_smoothing_spline
+
+    x = np.asarray(x, dtype=float)
+    flat = x.reshape(len(x), -1)
+    value = np.empty_like(flat)
+    accel = np.empty_like(flat)
+    for j in range(flat.shape[1]):
+        spl = make_smoothing_spline(t, flat[:, j], lam=lam)
+        value[:, j] = spl(t)
+        accel[:, j] = spl.derivative(2)(t)
+    return value.reshape(x.shape), accel.reshape(x.shape)
+
+
+def fill_gaps(x: np.ndarray, max_gap: int, name: str = "signal") -> tuple[np.ndarray, np.ndarray]:
+    """Fill NaN runs of at most ``max_gap`` samples by cubic interpolation along axis 0 (per column).
+
+    Returns the filled array and a boolean mask (N,) of filled frames. A longer gap, or a gap at an end, raises
+    :class:`JumperError` naming ``name`` and the frames.
+    """
+    from scipy.interpolate import CubicSpline
+
+    x = np.array(x, dtype=float)
+    flat = x.reshape(len(x), -1)
+    filled = np.zeros(len(x), dtype=bool)
+    missing = np.isnan(flat).any(axis=1)
+    if not missing.any():
+        return x, filled
+    runs = np.flatnonzero(np.diff(np.r_[0, missing.astype(int), 0]))
+    for start, stop in zip(runs[::2], runs[1::2], strict=True):
+        if stop - start > max_gap or start == 0 or stop == len(x):
+            raise JumperError(f"{name}: gap of {stop - start} frames at frames {start}-{stop - 1} "
+                              f"(longest fillable gap: {max_gap} frames, not at an end)")
+    good = ~missing
+    t = np.arange(len(x))
+    spl = CubicSpline(t[good], flat[good], axis=0)
+    flat[missing] = spl(t[missing])
+    filled[missing] = True
+    return flat.reshape(x.shape), filled

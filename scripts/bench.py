@@ -1,0 +1,137 @@
+"""Benchmarks: jumper's stages in microseconds per frame, as ratios to baselines measured in the same run.
+
+Baselines: a plain Python loop of ``pin.rnea`` over the same frames (the Pinocchio floor for one dynamics
+evaluation per frame) and, for static optimization, SciPy's SLSQP on the same problems. Prints a table and, with
+``--markdown FILE``, writes it. Figures are medians over ``--repeat`` runs with the spread (min-max).
+
+Usage: python scripts/bench.py [--quick] [--markdown docs/benchmarks.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import time
+import tracemalloc
+
+import numpy as np
+
+
+def timed(fn, repeat):
+    out = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t0)
+    return statistics.median(out), min(out), max(out)
+
+
+def motion(model, n, seed=0):
+    """Near-standing random motion on the right foot, balanced (the muscles can carry it)."""
+    from jumper.model.kinematics import p_from_q, q_from_p, rigid_velocity_acceleration
+    from jumper.model.postures import balance_over_contact, standing_posture
+
+    rng = np.random.default_rng(seed)
+    q0, _ = q_from_p(model, standing_posture(model)[None])
+    q0 = balance_over_contact(model, q0[0])
+    q = q0 + rng.normal(scale=0.02, size=(n, 16))
+    v = rng.normal(scale=0.3, size=(n, 16))
+    a = rng.normal(scale=0.5, size=(n, 16))
+    p = p_from_q(model, q)
+    _, p_ddot = rigid_velocity_acceleration(model, q, v, a)
+    return q, v, a, p, p_ddot
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer frames and repetitions (CI smoke run)")
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--markdown", help="write the results table to this file")
+    args = parser.parse_args(argv)
+
+    import pinocchio as pin
+
+    import jumper
+    from jumper.dynamics.static_optimization import static_optimization
+
+    model = jumper.load_model()
+    pm = model.pin_model
+    data = pm.createData()
+    sizes = [1, 100, 1000] if args.quick else [1, 100, 10_000, 100_000]
+    repeat = 2 if args.quick else args.repeat
+    rows = []
+
+    for n in sizes:
+        q, v, a, p, p_ddot = motion(model, n)
+        r = 1 if n >= 100_000 else repeat
+
+        def rnea_loop():
+            for k in range(n):
+                pin.rnea(pm, data, q[k], v[k], a[k])
+
+        base = timed(rnea_loop, r)
+        det = timed(lambda: jumper.inverse_dynamics(model, p, p_ddot, "right", muscles=False), r)
+        full = timed(lambda: jumper.inverse_dynamics(model, p, p_ddot, "right"), r) if n <= 10_000 else None
+        tracemalloc.start()
+        jumper.inverse_dynamics(model, p, p_ddot, "right", muscles=False)
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        rows.append(("determinate (Eq. 15)", n, det, base, peak))
+        if full is not None:
+            rows.append(("determinate + muscles + SO + reactions", n, full, base, None))
+
+    # static optimization alone, against SLSQP on the same problems
+    from scipy.optimize import minimize
+
+    n_so = 1000 if args.quick else 10_000
+    q, v, a, p, p_ddot = motion(model, n_so, seed=1)
+    sol = jumper.inverse_dynamics(model, p, p_ddot, "right")
+    arms, tau = sol.moment_arms, sol.joint_torques[:, [7, 8, 9]]
+    ms = model.muscles
+    so = timed(lambda: static_optimization(arms, tau, ms.areas, ms.stress_min, ms.stress_max), repeat)
+    res = static_optimization(arms, tau, ms.areas, ms.stress_min, ms.stress_max)
+    H = arms * ms.areas * 1e6
+    n_slsqp = 200
+
+    def slsqp():
+        for k in range(n_slsqp):
+            minimize(lambda s: np.sum(s**3), np.full(9, 0.3), jac=lambda s: 3 * s**2, method="SLSQP",
+                     bounds=[(0.01, 0.6)] * 9,
+                     constraints=[{"type": "eq", "fun": lambda s, k=k: H[k] @ s - tau[k], "jac": lambda s, k=k: H[k]}],
+                     options={"ftol": 1e-12, "maxiter": 500})
+
+    sl = timed(slsqp, 1)
+    sl_per = sl[0] / n_slsqp
+    unconverged = int(np.sum(res.status != "ok"))
+
+    lines = [
+        f"Machine: {platform.machine()}, {platform.processor() or 'cpu'}, Python {platform.python_version()}, "
+        f"numpy {np.__version__}, pin {pin.__version__}; {repeat} repetitions (median, min-max).",
+        "",
+        "| stage | frames | µs/frame (median) | spread µs/frame | rnea loop µs/frame | ratio to rnea loop | peak memory |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for name, n, t, b, peak in rows:
+        mem = f"{peak / 1e6:.1f} MB" if peak is not None else ""
+        lines.append(f"| {name} | {n} | {t[0] / n * 1e6:.2f} | {t[1] / n * 1e6:.2f}-{t[2] / n * 1e6:.2f} | "
+                     f"{b[0] / n * 1e6:.2f} | {t[0] / b[0]:.2f} | {mem} |")
+    lines += [
+        "",
+        "| static optimization (cubic, Eq. 19) | frames | µs/frame | SLSQP µs/frame (200 frames) | speed-up | frames not ok |",
+        "|---|---:|---:|---:|---:|---:|",
+        f"| semismooth dual Newton, vectorized | {n_so} | {so[0] / n_so * 1e6:.2f} | {sl_per * 1e6:.0f} | "
+        f"{sl_per / (so[0] / n_so):.0f}x | {unconverged} |",
+    ]
+    text = "\n".join(lines)
+    print(text)
+    if args.markdown:
+        with open(args.markdown, "w") as fh:
+            fh.write("# Benchmarks\n\nGenerated by `python scripts/bench.py --markdown docs/benchmarks.md`.\n\n")
+            fh.write(text + "\n")
+    # a physical residual, so the benchmark cannot pass on garbage: muscles reproduce the torques
+    assert np.nanmax(sol.torque_balance_error()) < 1e-6
+
+
+if __name__ == "__main__":
+    main()
