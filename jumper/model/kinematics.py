@@ -206,3 +206,49 @@ __all__ = [
     "rotate",
     "segment_angles",
 ]
+
+
+def point_kinematics(model, q, v, a, segment: int, xy) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Position, velocity and acceleration (each (N, 2)) of a point ``xy`` [m] fixed in ``segment``."""
+    q, v, a = (np.atleast_2d(x) for x in (q, v, a))
+    theta = segment_angles(model, q)
+    z = np.zeros((len(q), N_SEGMENTS))
+    omega, alpha = z.copy(), z.copy()
+    omega[:, 1:], alpha[:, 1:] = hinge_angles(model, v), hinge_angles(model, a)
+    omega = v[:, 2:3] + omega @ model.path_to.T
+    alpha = a[:, 2:3] + alpha @ model.path_to.T
+    pos, vel, acc = q[:, :2].copy(), v[:, :2].copy(), a[:, :2].copy()
+    chain = np.flatnonzero(model.path_to[segment])  # head ... segment
+    for k, nxt in zip(chain, list(chain[1:]) + [None], strict=True):
+        r_local = model.joint_xy[nxt] if nxt is not None else np.asarray(xy, dtype=float)
+        r = rotate(theta[:, k], r_local)
+        pos = pos + r
+        vel = vel + omega[:, k, None] * perp(r)
+        acc = acc + alpha[:, k, None] * perp(r) - (omega[:, k] ** 2)[:, None] * r
+    return pos, vel, acc
+
+
+def angular_momentum(model, q, v) -> np.ndarray:
+    """Angular momentum about the centre of mass (N,) [kg m^2/s]."""
+    q, v = np.atleast_2d(q), np.atleast_2d(v)
+    p = p_from_q(model, q)
+    p_dot, _ = rigid_velocity_acceleration(model, q, v, np.zeros_like(v))
+    m = model.masses
+    C = np.stack((p[:, 0::3], p[:, 1::3]), axis=-1)
+    V = np.stack((p_dot[:, 0::3], p_dot[:, 1::3]), axis=-1)
+    c = (C * m[:, None]).sum(1) / m.sum()
+    return (m * cross(C - c[:, None], V)).sum(1) + (model.inertias * p_dot[:, 2::3]).sum(1)
+
+
+def centre_of_mass(model, q, v=None, a=None):
+    """Centre-of-mass position (and velocity, acceleration if v, a are given), each (N, 2)."""
+    q = np.atleast_2d(q)
+    m = model.masses
+    p = p_from_q(model, q)
+    com = (np.stack((p[:, 0::3], p[:, 1::3]), axis=-1) * m[:, None]).sum(1) / m.sum()
+    if v is None:
+        return com
+    p_dot, p_ddot = rigid_velocity_acceleration(model, q, v, a if a is not None else np.zeros_like(v))
+    vel = (np.stack((p_dot[:, 0::3], p_dot[:, 1::3]), axis=-1) * m[:, None]).sum(1) / m.sum()
+    acc = (np.stack((p_ddot[:, 0::3], p_ddot[:, 1::3]), axis=-1) * m[:, None]).sum(1) / m.sum()
+    return com, vel, acc

@@ -1,0 +1,73 @@
+"""Plain-CSV base-point trajectories: ``time, <point>_x, <point>_y, ...[, support]`` in metres and seconds.
+
+A first line starting with ``#`` is a comment (the synthetic generator writes ``# SYNTHETIC ...`` there, and the
+label travels into every result).
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from jumper.errors import JumperError
+
+
+def write_markers_csv(path, t, points: dict, support=None, comment: str | None = None) -> Path:
+    """Write base points {name: (N, 2)} [m] at times t (N,) [s], with an optional support column."""
+    path = Path(path)
+    names = list(points)
+    with path.open("w", newline="") as fh:
+        if comment:
+            fh.write(f"# {comment}\n")
+        w = csv.writer(fh)
+        header = ["time"] + [f"{n}_{c}" for n in names for c in ("x", "y")] + (["support"] if support is not None else [])
+        w.writerow(header)
+        for k in range(len(t)):
+            row = [f"{t[k]:.6f}"] + [f"{points[n][k, c]:.7f}" for n in names for c in (0, 1)]
+            if support is not None:
+                row.append(support[k])
+            w.writerow(row)
+    return path
+
+
+def read_markers_csv(path) -> tuple[np.ndarray, dict, np.ndarray | None, str]:
+    """Read a base-point CSV: (t (N,), points {name: (N, 2)}, support (N,) or None, comment)."""
+    path = Path(path)
+    try:
+        lines = path.read_text().splitlines()
+    except OSError as exc:
+        raise JumperError(f"{path}: cannot read ({exc.strerror})") from None
+    comment = ""
+    if lines and lines[0].startswith("#"):
+        comment = lines.pop(0)[1:].strip()
+    rows = list(csv.reader(lines))
+    if len(rows) < 2:
+        raise JumperError(f"{path}: no data rows")
+    header = rows[0]
+    if header[0] != "time":
+        raise JumperError(f"{path}: first column must be 'time', got {header[0]!r}")
+    has_support = header[-1] == "support"
+    coords = header[1:-1] if has_support else header[1:]
+    if len(coords) % 2 or any(not (a.endswith("_x") and b.endswith("_y") and a[:-2] == b[:-2])
+                              for a, b in zip(coords[::2], coords[1::2], strict=True)):
+        raise JumperError(f"{path}: columns must come in <point>_x, <point>_y pairs")
+    data = []
+    support = []
+    for line_no, row in enumerate(rows[1:], start=2):
+        if len(row) != len(header):
+            raise JumperError(f"{path}: line {line_no} has {len(row)} fields, expected {len(header)}")
+        try:
+            data.append([float(x) for x in (row[:-1] if has_support else row)])
+        except ValueError:
+            raise JumperError(f"{path}: line {line_no}: not a number in {row!r}") from None
+        if has_support:
+            support.append(row[-1])
+    arr = np.array(data)
+    t = arr[:, 0]
+    if np.any(np.diff(t) <= 0):
+        k = int(np.argmax(np.diff(t) <= 0)) + 1
+        raise JumperError(f"{path}: time does not increase at row {k + 1}")
+    points = {coords[2 * i][:-2]: arr[:, 1 + 2 * i : 3 + 2 * i] for i in range(len(coords) // 2)}
+    return t, points, (np.array(support) if has_support else None), comment

@@ -1,0 +1,196 @@
+"""Kinematics of the two kinds of phases of a synthetic motion, vectorized over times.
+
+Contact: the point P of the supporting foot is fixed on the ground; the hinge angles and the foot's absolute angle
+are prescribed, so every segment follows (q, v, a exactly, P_dot = P_ddot = 0).
+Flight: the hinge angles are prescribed; the centre of mass follows the parabola of its take-off state and the
+angular momentum about it keeps its take-off value: theta_1_dot = (L0 - L_hinges) / I_c is integrated by
+Gauss-Legendre quadrature (10 nodes per sample interval: exact to round-off for these smooth integrands), and
+theta_1_ddot follows from dL/dt = 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from jumper.model.kinematics import (
+    centre_of_mass,
+    cross,
+    point_kinematics,
+    q_from_angles,
+    rigid_velocity_acceleration,
+)
+from jumper.model.loading import GRAVITY
+from jumper.model.names import LEG_SEGMENTS
+
+G_VEC = np.array([0.0, -GRAVITY])
+
+
+def _root_from_angles(model, theta1, phi):
+    return q_from_angles(model, np.zeros((len(phi), 2)), theta1, phi)
+
+
+def contact_state(model, side, P, theta_foot, phi):
+    """(q, v, a) (each (N, 16)) with P of ``side`` following ``P`` on the ground.
+
+    ``P`` is a (position, velocity, acceleration) triple of (N, 2) arrays (a planted foot: velocity and
+    acceleration zero); ``theta_foot`` and ``phi`` are (value, rate, acceleration) triples of the foot's absolute
+    angle (N,) and of the hinge angles (N, 13) about +Z in paper order.
+    """
+    foot = LEG_SEGMENTS[side][2]
+    path = model.path_to[foot, 1:]  # hinges between the head and the foot
+    th, thd, thdd = theta_foot
+    ph, phd, phdd = phi
+    q = _root_from_angles(model, th - ph @ path, ph)
+    v = _root_from_angles(model, thd - phd @ path, phd)
+    a = _root_from_angles(model, thdd - phdd @ path, phdd)
+    pos, vel, acc = point_kinematics(model, q, v, a, foot, model.contact_xy[side])
+    P_pos, P_vel, P_acc = P
+    q[:, :2] = P_pos - pos
+    v[:, :2] = P_vel - vel
+    # the translation of T adds no centripetal term, so the acceleration of P shifts by a_T exactly
+    a[:, :2] = P_acc - acc
+    return q, v, a
+
+
+def angular_momentum_terms(model, q, v_hinge):
+    """L about the centre of mass split as L = I_c theta_1_dot + L_h: returns (I_c, L_h), each (N,)."""
+    from jumper.model.kinematics import angular_momentum
+
+    n = len(q)
+    v_unit = np.zeros((n, 16))
+    v_unit[:, 2] = 1.0
+    return angular_momentum(model, q, v_unit), angular_momentum(model, q, v_hinge)
+
+
+def momentum_rate(model, q, v, a):
+    """dL/dt about the centre of mass (N,) [N m] (the external moment about the COM the motion needs)."""
+    from jumper.model.kinematics import p_from_q
+
+    p = p_from_q(model, q)
+    _, p_ddot = rigid_velocity_acceleration(model, q, v, a)
+    m = model.masses
+    C = np.stack((p[:, 0::3], p[:, 1::3]), axis=-1)
+    A = np.stack((p_ddot[:, 0::3], p_ddot[:, 1::3]), axis=-1)
+    c = (C * m[:, None]).sum(1) / m.sum()
+    return (m * cross(C - c[:, None], A)).sum(1) + (model.inertias * p_ddot[:, 2::3]).sum(1)
+
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
+
+
+def flight_state(model, t0, state0, times, phi_of_t):
+    """(q, v, a) at ``times`` (N,) of a flight starting at ``t0`` in ``state0`` = (q0, v0) (each (16,)).
+
+    ``phi_of_t(t)`` returns the hinge (value, rate, acceleration), each (len(t), 13).
+    """
+    q0, v0 = (np.asarray(x, dtype=float)[None] for x in state0)
+    c0, cd0, _ = centre_of_mass(model, q0, v0, np.zeros_like(v0))
+    c0, cd0 = c0[0], cd0[0]
+    from jumper.model.kinematics import angular_momentum
+
+    L0 = angular_momentum(model, q0, v0)[0]
+    times = np.asarray(times, dtype=float)
+
+    def theta1_dot(t):
+        ph, phd, _ = phi_of_t(t)
+        q = _root_from_angles(model, np.zeros(len(t)), ph)
+        v = _root_from_angles(model, np.zeros(len(t)), phd)
+        inertia, L_h = angular_momentum_terms(model, q, v)
+        return (L0 - L_h) / inertia
+
+    # theta_1 by composite Gauss-Legendre quadrature over [t0, t_1], [t_1, t_2], ... (times sorted)
+    order = np.argsort(np.abs(times - t0))  # outward from t0: works forwards and backwards in time
+    ts = times[order]
+    edges = np.r_[t0, ts]
+    lo, hi = edges[:-1], edges[1:]
+    half, mid = (hi - lo) / 2, (hi + lo) / 2
+    nodes = (mid[:, None] + half[:, None] * _GL_X[None, :]).ravel()
+    vals = theta1_dot(nodes).reshape(len(ts), -1)
+    increments = (vals * _GL_W[None, :]).sum(1) * half
+    theta1 = np.empty_like(times)
+    theta1[order] = q0[0, 2] + np.cumsum(increments)
+
+    ph, phd, phdd = phi_of_t(times)
+    n = len(times)
+    q = _root_from_angles(model, theta1, ph)
+    inertia, L_h = angular_momentum_terms(model, q, _root_from_angles(model, np.zeros(n), phd))
+    v = _root_from_angles(model, (L0 - L_h) / inertia, phd)
+    a = _root_from_angles(model, np.zeros(n), phdd)
+    a[:, 2] = -momentum_rate(model, q, v, a) / inertia  # dL/dt = 0, linear in theta_1_ddot
+    dt = times - t0
+    c = c0 + cd0 * dt[:, None] + 0.5 * G_VEC * dt[:, None] ** 2
+    cd = cd0 + G_VEC * dt[:, None]
+    com_rel, vel_rel, acc_rel = centre_of_mass(model, q, v, a)  # with T = 0, v_T = 0, a_T = 0
+    q[:, :2] = c - com_rel
+    v[:, :2] = cd - vel_rel
+    a[:, :2] = G_VEC - acc_rel
+    return q, v, a
+
+
+def stance_state(model, side, P, theta_foot, theta_trunk, com, phi, iterations=30):
+    """(q, v, a) of a contact in which P, the foot and trunk angles and the centre of mass are all prescribed.
+
+    The stance hip, knee and ankle angles are the unknowns: the hip closes the angle chain
+    (theta_foot - theta_trunk = ankle + knee + hip) and the knee and ankle put the centre of mass on ``com``
+    (Newton on the 2 x 2 system, frame by frame, vectorized). Rates and accelerations follow exactly from the
+    linear relations c_dot = J u_dot + c_dot|u_dot=0 and c_ddot = J u_ddot + c_ddot|u_ddot=0. All inputs are
+    (value, rate, acceleration) triples: P and com (N, 2), angles (N,), phi (N, 13) (stance entries: first guess).
+
+    Raises ``JumperError`` if the centre of mass is out of the leg's reach.
+    """
+    from jumper.errors import JumperError
+
+    hip, knee, ankle = LEG_JOINTS_INDEX[side]
+    n = len(theta_foot[0])
+    ph = [np.array(x, dtype=float) for x in phi]
+
+    def close_hip(level):
+        ph[level][:, hip] = theta_foot[level] - theta_trunk[level] - ph[level][:, knee] - ph[level][:, ankle]
+
+    def com_of(level_count=3):
+        q, v, a = contact_state(model, side, P, theta_foot, tuple(ph))
+        return q, v, a, centre_of_mass(model, q, v, a)
+
+    def jacobian():
+        cols = []
+        saved = ph[1].copy()
+        for j in (knee, ankle):
+            ph[1] = np.zeros_like(saved)
+            ph[1][:, j] = 1.0
+            ph[1][:, hip] = -1.0
+            q, v, a = contact_state(model, side, (P[0], np.zeros_like(P[1]), np.zeros_like(P[2])),
+                                    (theta_foot[0], np.zeros(n), np.zeros(n)), tuple(ph))
+            cols.append(centre_of_mass(model, q, v, a)[1])
+        ph[1] = saved
+        return np.stack(cols, axis=-1)  # (N, 2, 2)
+
+    for _ in range(iterations):
+        close_hip(0)
+        c = com_of()[3][0]
+        r = com[0] - c
+        if np.abs(r).max() < 1e-13:
+            break
+        du = np.linalg.solve(jacobian(), r[..., None])[..., 0]
+        du *= np.minimum(1.0, 0.2 / np.maximum(np.abs(du).max(axis=1, keepdims=True), 1e-300))  # damped
+        ph[0][:, knee] += du[:, 0]
+        ph[0][:, ankle] += du[:, 1]
+    else:
+        raise JumperError(f"synthesis: the centre of mass is out of reach of the {side} stance leg")
+    close_hip(0)
+    J = jacobian()
+    for level in (1, 2):
+        ph[level][:, knee] = 0.0
+        ph[level][:, ankle] = 0.0
+        close_hip(level)
+        if level == 2:
+            ph[2][:, knee] = ph[2][:, ankle] = 0.0
+            close_hip(2)
+        q, v, a, (c, cv, ca) = com_of()
+        target = com[level] - (cv if level == 1 else ca)
+        du = np.linalg.solve(J, target[..., None])[..., 0]
+        ph[level][:, knee], ph[level][:, ankle] = du[:, 0], du[:, 1]
+        close_hip(level)
+    return contact_state(model, side, P, theta_foot, tuple(ph))
+
+
+LEG_JOINTS_INDEX = {"right": (7, 8, 9), "left": (10, 11, 12)}

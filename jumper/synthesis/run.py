@@ -1,0 +1,147 @@
+"""The triple-jump analysis end to end on the SYNTHETIC jump: markers -> filter -> dynamics -> outputs per phase."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from jumper.errors import JumperError
+
+PHASES = {"hop": ("TD1", "TO1", 1), "step": ("TD2", "TO2", 2), "jump": ("TD3", "TO3", 3)}
+PAPER = {  # Blajer et al. (2013) Sect. 4.4; design section 5
+    "hop": {"vertical_bw": 3.54, "resultant_bw": 3.55, "contact_s": 0.18},
+    "step": {"vertical_bw": 4.62, "resultant_bw": 4.68, "contact_s": 0.21},
+    "jump": {"vertical_bw": 5.14, "resultant_bw": 5.23, "contact_s": 0.18, "knee_reaction_bw": 18.0},
+}
+MARGIN = 0.10  # s of flight kept before and after each contact
+
+
+def synthesize(model, rate=100.0, noise_mm=0.0, seed=0):
+    """Build and sample the synthetic triple jump: dict with t, q, v, a, support, points, truth, events."""
+    from jumper.synthesis.triple_jump import build_triple_jump, sample
+    from jumper.synthesis.truth import ground_truth, synthetic_markers
+
+    if not (20.0 <= rate <= 2000.0):
+        raise JumperError(f"rate {rate!r} Hz is outside 20-2000 Hz")
+    if noise_mm < 0:
+        raise JumperError(f"marker noise must be >= 0 mm, got {noise_mm!r}")
+    motion = build_triple_jump(model)
+    t, q, v, a, support = sample(motion, model, rate)
+    lam, tau = ground_truth(model, q, v, a, support)
+    return {"t": t, "q": q, "v": v, "a": a, "support": support, "points": synthetic_markers(model, q, noise_mm, seed),
+            "truth_ground_reaction": lam, "truth_torques": tau, "events": motion.events, "motion": motion}
+
+
+def analyze_synthetic(model, data, cutoff=10.0, **options):
+    """Analyze the synthetic markers with the known support schedule."""
+    from jumper.analysis import analyze_points
+
+    return analyze_points(model, data["t"], data["points"], data["support"], cutoff=cutoff, synthetic=True, **options)
+
+
+def phase_window(data, name):
+    """Frame mask of a phase: its contact and MARGIN seconds of flight on each side."""
+    if name not in PHASES:
+        raise JumperError(f"unknown phase {name!r} (expected one of {', '.join(PHASES)})")
+    td, to, _ = PHASES[name]
+    ev, t = data["events"], data["t"]
+    return (t >= ev[td] - MARGIN) & (t <= ev[to] + MARGIN)
+
+
+def _peak(x) -> float:
+    """Largest finite value, NaN if there is none (no warning)."""
+    x = np.asarray(x, dtype=float)
+    return float(np.max(x[np.isfinite(x)])) if np.isfinite(x).any() else float("nan")
+
+
+def summarize(sol, data, name):
+    """Our peaks beside the paper's for one phase (body weights, seconds)."""
+    td, to, _ = PHASES[name]
+    ev, t = data["events"], data["t"]
+    contact = (t >= ev[td]) & (t < ev[to])
+    G = sol.body_weight
+    R = sol.ground_reaction[contact, :2] / G
+    truth = data["truth_ground_reaction"][contact, :2] / G
+    keys = sol.model.muscles.keys
+    knee = np.linalg.norm(sol.joint_reactions[contact, 2:4], axis=1) / G
+    hip = np.linalg.norm(sol.joint_reactions[contact, 0:2], axis=1) / G
+    ankle = np.linalg.norm(sol.joint_reactions[contact, 4:6], axis=1) / G
+    out = {
+        "phase": name,
+        "contact_s": float(ev[to] - ev[td]),
+        "peak_vertical_bw": float(R[:, 1].max()),
+        "peak_resultant_bw": float(np.linalg.norm(R, axis=1).max()),
+        "peak_horizontal_bw": float(np.abs(R[:, 0]).max()),
+        "true_peak_vertical_bw": float(truth[:, 1].max()),
+        "peak_vastus_bw": _peak(sol.muscle_forces[contact, keys.index("m2")]) / G,
+        "peak_soleus_bw": _peak(sol.muscle_forces[contact, keys.index("m5")]) / G,
+        "peak_gluteus_bw": _peak(sol.muscle_forces[contact, keys.index("m9")]) / G,
+        "peak_hip_reaction_bw": _peak(hip),
+        "peak_knee_reaction_bw": _peak(knee),
+        "peak_ankle_reaction_bw": _peak(ankle),
+        "flagged_frames": int(np.sum(~np.isin(sol.status[contact], ["ok"]))),
+        "paper": PAPER[name],
+    }
+    return out
+
+
+def write_phase(sol, data, name, out_dir: Path):
+    """results.csv, panels.png and summary.json of one phase into ``out_dir``."""
+    from dataclasses import replace
+
+    from jumper.plots import phase_panels
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    mask = phase_window(data, name)
+    part = replace(
+        sol,
+        support=sol.support[mask], ground_reaction=sol.ground_reaction[mask], residual=sol.residual[mask],
+        joint_torques=sol.joint_torques[mask], muscle_forces=sol.muscle_forces[mask],
+        moment_arms=sol.moment_arms[mask], joint_reactions=sol.joint_reactions[mask], status=sol.status[mask],
+        contact_point=sol.contact_point[mask], q=sol.q[mask], constraint_violation=sol.constraint_violation[mask],
+        time=sol.time[mask], extra={},
+    )
+    part.to_csv(out_dir / "results.csv")
+    phase_panels(part, out_dir / "panels.png", f"phase {PHASES[name][2]} ({name})",
+                 truth=data["truth_ground_reaction"][mask], synthetic=True)
+    summary = summarize(sol, data, name)
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    return summary
+
+
+def summary_table(summaries) -> str:
+    """Markdown table: our peaks beside the paper's."""
+    lines = ["SYNTHETIC triple jump of the paper's subject (jumper.synthesis) - not a measurement.", "",
+             "| phase | contact [s] (paper) | peak R_y [BW] (paper) | peak R [BW] (paper) | peak R_x [BW] (paper 1-1.5) |"
+             " vastus / soleus / gluteus [BW] | hip / knee / ankle reaction [BW] | flagged frames |",
+             "|---|---|---|---|---|---|---|---|"]
+    for s in summaries:
+        p = s["paper"]
+        knee_paper = f" (paper ~{p['knee_reaction_bw']:.0f})" if "knee_reaction_bw" in p else ""
+        lines.append(
+            f"| {s['phase']} | {s['contact_s']:.2f} ({p['contact_s']:.2f}) | {s['peak_vertical_bw']:.2f} "
+            f"({p['vertical_bw']:.2f}) | {s['peak_resultant_bw']:.2f} ({p['resultant_bw']:.2f}) | "
+            f"{s['peak_horizontal_bw']:.2f} | {s['peak_vastus_bw']:.2f} / {s['peak_soleus_bw']:.2f} / "
+            f"{s['peak_gluteus_bw']:.2f} | {s['peak_hip_reaction_bw']:.1f} / {s['peak_knee_reaction_bw']:.1f}"
+            f"{knee_paper} / {s['peak_ankle_reaction_bw']:.1f} | {s['flagged_frames']} |")
+    return "\n".join(lines) + "\n"
+
+
+def run(out_dir, phases=("hop", "step", "jump"), rate=100.0, noise_mm=0.0, seed=0, cutoff=10.0, model=None):
+    """Synthesize, write the marker file, analyze, and write every phase's outputs; returns the summaries."""
+    import jumper
+    from jumper.recordings.markers_csv import write_markers_csv
+
+    model = jumper.load_model() if model is None else model
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    data = synthesize(model, rate, noise_mm, seed)
+    write_markers_csv(out / "markers.csv", data["t"], data["points"], data["support"],
+                      comment=f"SYNTHETIC triple jump (jumper.synthesis), {rate:g} Hz, noise {noise_mm:g} mm")
+    sol = analyze_synthetic(model, data, cutoff)
+    sol.to_csv(out / "results.csv")
+    summaries = [write_phase(sol, data, name, out / name) for name in phases]
+    (out / "summary.md").write_text(summary_table(summaries))
+    return summaries, sol, data

@@ -1,0 +1,342 @@
+"""A SYNTHETIC triple jump of the paper's subject: hop (right-right), step (right-left), jump (left).
+
+Method (kinematics with momentum-consistent flights, :mod:`jumper.synthesis.motion`): the 13 hinge angles follow
+C2 quintic curves through keyframes of a triple-jump technique (anatomical angles at touch-down, mid-stance,
+take-off and mid-flight); in each contact the foot's absolute angle follows a quintic and P stays fixed on the
+ground; in each flight the centre of mass follows the parabola and the angular momentum about it is constant.
+The keyframes that make the phases meet are solved, not guessed:
+
+* at every take-off, the stance knee and ankle rates give the planned take-off velocity of the centre of mass,
+  and the foot, knee and ankle accelerations make the ground reaction vanish (so it falls continuously to zero);
+* at every touch-down (a shooting problem over the flight), the flight time and the landing knee rate and
+  acceleration put P on the ground with zero vertical velocity and acceleration. A planted foot cannot take the
+  horizontal speed of a body at 7 m/s without an impact, so the ball of the foot lands sliding forward and is
+  brought to rest on the board within the first 30 % of the contact (a C2 quintic); the test suite checks that
+  the computed reaction then opposes the slide within a friction cone. There is no impact: smoothed kinematics
+  could not show one anyway (Blajer 2013 Sect. 4.4), and the reaction rises from zero.
+
+The whole motion is therefore C2, and its ground truth (ground reaction, joint torques) comes from Pinocchio's
+RNEA on the exact (q, v, a).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from jumper.errors import JumperError
+from jumper.model.kinematics import centre_of_mass, point_kinematics
+from jumper.model.names import LEG_JOINTS, LEG_SEGMENTS
+from jumper.model.postures import sole_angle
+from jumper.model.loading import GRAVITY
+from jumper.synthesis.motion import flight_state, stance_state
+from jumper.synthesis.splines import Keyframe, evaluate
+
+D = np.pi / 180
+EVENTS = ("START", "TD1", "MS1", "TO1", "XO1", "MF1", "TD2", "MS2", "TO2", "XO2", "MF2", "TD3", "MS3", "TO3", "XO3",
+          "END")
+# hip flexion, knee flexion, ankle dorsiflexion [deg] of each leg at each event (technique keyframes)
+LEGS = {
+    "right": {"START": (40, 30, -5), "TD1": (42, 15, -5), "MS1": (15, 40, 15), "TO1": (15, 25, -25),
+              "XO1": (-30, 8, -20), "MF1": (55, 100, 0), "TD2": (42, 15, -5), "MS2": (15, 45, 15), "TO2": (15, 25, -25),
+              "XO2": (-30, 8, -20), "MF2": (-10, 80, -10), "TD3": (0, 95, -10), "MS3": (45, 100, 0), "TO3": (75, 85, 0),
+              "XO3": (78, 75, 0), "END": (85, 40, 0)},
+    "left": {"START": (-10, 70, -10), "TD1": (-15, 85, -10), "MS1": (35, 105, 0), "TO1": (70, 85, 0),
+             "XO1": (55, 75, 0), "MF1": (10, 40, 0), "TD2": (-15, 60, -10), "MS2": (35, 100, 0), "TO2": (80, 90, 0),
+             "XO2": (78, 82, 0), "MF2": (70, 60, 0), "TD3": (42, 15, -5), "MS3": (15, 45, 15), "TO3": (15, 25, -25),
+             "XO3": (-30, 8, -20), "END": (70, 50, 0)},
+}
+CONTACTS = (("TD1", "TO1", "right"), ("TD2", "TO2", "right"), ("TD3", "TO3", "left"))
+
+
+@dataclass
+class Plan:
+    """Targets of the synthetic jump (defaults: design section 5 and the paper's Sect. 4.4)."""
+
+    approach_velocity: tuple[float, float] = (7.5, -0.5)
+    takeoff_velocity: tuple[tuple[float, float], ...] = ((7.2, 2.3), (6.7, 2.0), (6.1, 2.7))
+    contact_times: tuple[float, float, float] = (0.18, 0.21, 0.18)
+    approach_time: float = 0.10
+    final_flight: float = 0.35
+    trunk_angle: float = -95 * D
+    takeoff_foot_rate: float = -18.0
+    takeoff_foot_angle: float = -50 * D
+    takeoff_com_height: float = 0.93
+    takeoff_reach: float = 0.36
+    takeoff_momentum: float = -8.0
+    first_guess_flights: tuple[float, float] = (0.48, 0.42)
+    slide_fraction: float = 0.45
+    landing_hip_rate: float = -1.0
+
+
+@dataclass
+class SyntheticMotion:
+    """An exact motion: times (N,), q, v, a (N, 16), support labels (N,), event times and its plan."""
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    support: np.ndarray
+    events: dict[str, float]
+    plan: Plan
+    info: dict = field(default_factory=dict)
+
+
+def _anatomical_to_phi(model, side, hip, knee, ankle):
+    """Hinge angles (+Z) from hip flexion, knee flexion and ankle dorsiflexion [rad]."""
+    ankle0 = sole_angle(model, side) + np.pi / 2  # relative foot angle when standing with a level sole
+    return hip, -knee, ankle0 + ankle
+
+
+class _Keyframes:
+    """Keyframe table of all 13 hinges at the events; rates by central differences unless set."""
+
+    def __init__(self, model, times):
+        self.model = model
+        self.times = times
+        self.values = {e: np.zeros(13) for e in EVENTS}
+        for side in ("right", "left"):
+            h, k, a = LEG_JOINTS[side]
+            for e in EVENTS:
+                hip, knee, ankle = (x * D for x in LEGS[side][e])
+                self.values[e][[h, k, a]] = _anatomical_to_phi(model, side, hip, knee, ankle)
+        for e in EVENTS:  # arms swing with the opposite leg; elbows flexed; trunk and neck straight
+            self.values[e][3] = 0.6 * self.values[e][LEG_JOINTS["left"][0]] - 10 * D
+            self.values[e][5] = 0.6 * self.values[e][LEG_JOINTS["right"][0]] - 10 * D
+            self.values[e][[4, 6]] = 75 * D
+        self.rates: dict[tuple[str, int], float] = {}
+        self.accels: dict[tuple[str, int], float] = {}
+
+    def curve(self, j):
+        ts = [self.times[e] for e in EVENTS]
+        xs = [self.values[e][j] for e in EVENTS]
+        keys = []
+        for i, e in enumerate(EVENTS):
+            if (e, j) in self.rates:
+                v = self.rates[(e, j)]
+            elif 0 < i < len(EVENTS) - 1:
+                v = (xs[i + 1] - xs[i - 1]) / (ts[i + 1] - ts[i - 1])
+            else:
+                v = 0.0
+            keys.append(Keyframe(ts[i], xs[i], v, self.accels.get((e, j), 0.0)))
+        return keys
+
+    def phi(self, t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        out = [np.empty((len(t), 13)) for _ in range(3)]
+        for j in range(13):
+            x, v, a = evaluate(self.curve(j), t)
+            out[0][:, j], out[1][:, j], out[2][:, j] = x, v, a
+        return out
+
+
+def _event_times(plan, flights):
+    t = {"START": 0.0, "TD1": plan.approach_time}
+    t["TO1"] = t["TD1"] + plan.contact_times[0]
+    t["TD2"] = t["TO1"] + flights[0]
+    t["TO2"] = t["TD2"] + plan.contact_times[1]
+    t["TD3"] = t["TO2"] + flights[1]
+    t["TO3"] = t["TD3"] + plan.contact_times[2]
+    t["END"] = t["TO3"] + plan.final_flight
+    for ms, (a, b) in (("MS1", ("TD1", "TO1")), ("MS2", ("TD2", "TO2")), ("MS3", ("TD3", "TO3"))):
+        t[ms] = 0.45 * t[a] + 0.55 * t[b]
+    for n in (1, 2, 3):
+        t[f"XO{n}"] = t[f"TO{n}"] + 0.05
+    t["MF1"] = 0.5 * (t["TO1"] + t["TD2"])
+    t["MF2"] = 0.5 * (t["TO2"] + t["TD3"])
+    return t
+
+
+def _wrench(model, q, v, a):
+    """Base rows of rnea: the external wrench (force, moment about T) the state needs (N, 3)."""
+    from jumper.dynamics.determinate import generalized_forces, segment_loads
+    from jumper.model.kinematics import joint_and_com_positions, rigid_velocity_acceleration, segment_angles
+
+    _, p_ddot = rigid_velocity_acceleration(model, q, v, a)
+    theta = segment_angles(model, q)
+    O, C = joint_and_com_positions(model, q[:, :2], theta)
+    F, N = segment_loads(model, p_ddot)
+    return generalized_forces(model, O, C, F, N)[:, :3]
+
+
+def _newton(fun, x0, what, tol=1e-8, iters=30, scale=None):
+    """Gauss-Newton with minimum-norm steps in the variables x / scale (a larger scale: a cheaper change)."""
+    x = np.array(x0, dtype=float)
+    scale = np.ones_like(x) if scale is None else np.asarray(scale, dtype=float)
+    for _ in range(iters):
+        r = fun(x)
+        if np.abs(r).max() < tol:
+            return x
+        J = np.empty((len(r), len(x)))
+        for k in range(len(x)):
+            dx = np.zeros_like(x)
+            dx[k] = 1e-6 * max(1.0, abs(x[k]))
+            J[:, k] = (fun(x + dx) - fun(x - dx)) / (2 * dx[k])
+        x = x - scale * np.linalg.lstsq(J * scale, r, rcond=None)[0]
+    raise JumperError(f"synthesis: {what} did not converge (residual {np.abs(fun(x)).max():.3g})")
+
+
+def build_triple_jump(model=None, plan: Plan | None = None) -> SyntheticMotion:
+    """Solve the keyframes of the synthetic triple jump (see module docstring); returns the solved motion."""
+    import jumper
+
+    model = jumper.load_model() if model is None else model
+    plan = plan or Plan()
+    flights = list(plan.first_guess_flights)
+    kf = _Keyframes(model, _event_times(plan, flights))
+    state = {}
+
+    # 1. touch-down 1, the end of the approach flight: P on the board (x = 0), P_dot = P_ddot = 0
+    side = "right"
+    foot = LEG_SEGMENTS[side][2]
+    hip, knee, _ = LEG_JOINTS[side]
+
+    kf.rates[("TD1", hip)] = plan.landing_hip_rate
+
+    def td1_state(x):
+        kf.rates[("TD1", knee)], kf.accels[("TD1", knee)] = x
+        t0 = kf.times["TD1"]
+        ph = kf.phi(t0)
+        from jumper.model.kinematics import q_from_angles
+
+        theta_lt = plan.trunk_angle + 3 * D
+        th1 = theta_lt - ph[0][0, :3].sum()
+        q = q_from_angles(model, np.zeros((1, 2)), np.array([th1]), ph[0])
+        v = q_from_angles(model, np.zeros((1, 2)), np.array([0.0]), ph[1])
+        _, vel, _ = centre_of_mass(model, q, v, np.zeros_like(v))
+        pos = point_kinematics(model, q, v, np.zeros_like(v), foot, model.contact_xy[side])[0]
+        q[:, :2] = -pos  # P on the board, at the origin
+        v[:, :2] = np.asarray(plan.approach_velocity) - vel
+        return flight_state(model, t0, (q[0], v[0]), np.array([t0]), kf.phi)
+
+    def td_residual(state_fun, side):
+        def r(x):
+            q, v, a = state_fun(x)
+            _, vel, acc = point_kinematics(model, q, v, a, LEG_SEGMENTS[side][2], model.contact_xy[side])
+            return np.r_[vel[0, 1], acc[0, 1]]
+
+        return r
+
+    x = _newton(td_residual(td1_state, "right"), [-4.0, 0.0], "touch-down 1")
+    q, v, a = td1_state(x)
+    state["TD1"] = (q[0], v[0], a[0])
+
+    for n_contact, (td, to, side) in enumerate(CONTACTS):
+        hip, knee, ankle = LEG_JOINTS[side]
+        foot = LEG_SEGMENTS[side][2]
+        q_td, v_td, a_td = state[td]
+        P0, Pv0, Pa0 = (x[0] for x in point_kinematics(model, q_td[None], v_td[None], a_td[None], foot,
+                                                       model.contact_xy[side]))
+        t_td = kf.times[td]
+        t_rest = t_td + plan.slide_fraction * plan.contact_times[n_contact]
+        slide = Pv0[0] * (t_rest - t_td) / 2  # the ball decelerates to rest: about half the speed times the time
+        slide_keys = [Keyframe(t_td, P0[0], Pv0[0], Pa0[0]), Keyframe(t_rest, P0[0] + slide, 0.0, 0.0),
+                      Keyframe(t_rest + 1.0, P0[0] + slide, 0.0, 0.0)]
+        foot_td = (q_td[2] + _path_sum(model, foot, q_td), v_td[2] + _path_sum(model, foot, v_td),
+                   a_td[2] + _path_sum(model, foot, a_td))
+        trunk_td = (q_td[2] + _path_sum(model, 3, q_td), v_td[2] + _path_sum(model, 3, v_td),
+                    a_td[2] + _path_sum(model, 3, a_td))
+        c_td = [x[0] for x in centre_of_mass(model, q_td[None], v_td[None], a_td[None])]
+        t_to = kf.times[to]
+        # horizontally, the take-off position that a constant-acceleration change of speed would reach: the
+        # smoothest braking the contact time allows; vertically, the planned take-off height
+        vx_to = plan.takeoff_velocity[n_contact][0]
+        x_to = c_td[0][0] + 0.5 * (c_td[1][0] + vx_to) * (t_to - t_td)
+        x_to = min(x_to, P0[0] + slide + plan.takeoff_reach)  # no farther ahead of P than the leg reaches
+        c_to = (np.array([x_to, plan.takeoff_com_height]),
+                np.asarray(plan.takeoff_velocity[n_contact], dtype=float), np.array([0.0, -GRAVITY]))
+        com_keys = [[Keyframe(t_td, c_td[0][k], c_td[1][k], c_td[2][k]),
+                     Keyframe(t_to, c_to[0][k], c_to[1][k], c_to[2][k])] for k in (0, 1)]
+
+        def contact_at(t, x, t_td=t_td, t_to=t_to, side=side, slide_keys=slide_keys, foot_td=foot_td,
+                       trunk_td=trunk_td, com_keys=com_keys):
+            trunk_rate, trunk_acc = x
+            th_f = evaluate([Keyframe(t_td, *foot_td), Keyframe(t_to, plan.takeoff_foot_angle, plan.takeoff_foot_rate,
+                                                                0.0)], t)
+            th_t = evaluate([Keyframe(t_td, *trunk_td), Keyframe(t_to, plan.trunk_angle, trunk_rate, trunk_acc)], t)
+            cx, cy = (evaluate(k, t) for k in com_keys)
+            com = tuple(np.column_stack((a, b)) for a, b in zip(cx, cy, strict=True))
+            px, pvx, pax = evaluate(slide_keys, t)
+            zero = np.zeros_like(px)
+            P = (np.column_stack((px, zero)), np.column_stack((pvx, zero)), np.column_stack((pax, zero)))
+            return stance_state(model, side, P, th_f, th_t, com, kf.phi(t))
+
+        def to_residual(x, t_to=t_to, contact_at=contact_at):
+            from jumper.model.kinematics import angular_momentum
+
+            q, v, a = contact_at(np.array([t_to]), x)
+            L = angular_momentum(model, q, v)[0]
+            return np.r_[(L - plan.takeoff_momentum) / 10.0, _wrench(model, q, v, a)[0, 2] / model.weight]
+
+        # the centre of mass ends in free fall by construction; the trunk's rate and angular acceleration at
+        # take-off set the angular momentum and remove the last moment, so the ground reaction vanishes
+        x = _newton(to_residual, [0.0, 0.0], f"take-off {n_contact + 1}")
+        q, v, a = contact_at(np.array([t_to]), x)
+        for j in (hip, knee, ankle):  # the flight after take-off starts from the stance leg's take-off state
+            s = kf.model.hinge_sign[j]
+            kf.values[to][j] = q[0, kf.model.hinge_v_index[j]] * s
+            kf.rates[(to, j)] = v[0, kf.model.hinge_v_index[j]] * s
+            kf.accels[(to, j)] = a[0, kf.model.hinge_v_index[j]] * s
+        state[to] = (q[0], v[0], a[0])
+        state[f"contact{n_contact + 1}"] = (contact_at, x)
+        if n_contact == 2:
+            break
+        # flight to the next touch-down: shoot on the flight time and the landing leg's rates and accelerations
+        nxt_td, land_side = CONTACTS[n_contact + 1][0], CONTACTS[n_contact + 1][2]
+        lh, lk, _ = LEG_JOINTS[land_side]
+
+        kf.rates[(nxt_td, lh)] = plan.landing_hip_rate
+
+        def td_state(x, n_contact=n_contact, to=to, nxt_td=nxt_td, lk=lk):
+            flights[n_contact] = x[0]
+            kf.times.update(_event_times(plan, flights))
+            kf.rates[(nxt_td, lk)], kf.accels[(nxt_td, lk)] = x[1:]
+            return flight_state(model, kf.times[to], state[to][:2], np.array([kf.times[nxt_td]]), kf.phi)
+
+        def td_res(x, land_side=land_side, td_state=td_state):
+            q, v, a = td_state(x)
+            pos, vel, acc = point_kinematics(model, q, v, a, LEG_SEGMENTS[land_side][2], model.contact_xy[land_side])
+            return np.r_[pos[0, 1], vel[0, 1], acc[0, 1]]
+
+        x = _newton(td_res, [flights[n_contact], -4.0, 0.0], f"touch-down {n_contact + 2}")
+        q, v, a = td_state(x)
+        state[nxt_td] = (q[0], v[0], a[0])
+    return _assemble(model, plan, kf, state)
+
+
+def _path_sum(model, segment, x):
+    """Sum of the +Z hinge entries of x (16,) between the head and ``segment``."""
+    phi = x[model.hinge_v_index] * model.hinge_sign
+    return float(model.path_to[segment, 1:] @ phi)
+
+
+def _assemble(model, plan, kf, state):
+    """Package the solved keyframes; :func:`sample` evaluates the motion at any rate."""
+    return SyntheticMotion(np.zeros(0), None, None, None, None, dict(kf.times), plan, {"keyframes": kf, "state": state})
+
+
+def sample(motion: SyntheticMotion, model, rate: float = 100.0):
+    """Exact (t, q, v, a, support) of the synthetic motion at ``rate`` [Hz] from START to END."""
+    kf, state, ev = motion.info["keyframes"], motion.info["state"], motion.events
+    t = np.arange(0.0, ev["END"] + 1e-12, 1.0 / rate)
+    q = np.empty((len(t), 16))
+    v, a = np.empty_like(q), np.empty_like(q)
+    support = np.full(len(t), "flight", dtype=object)
+    segments = [("flight", "START", "TD1", "TD1"), ("contact1", "TD1", "TO1", None), ("flight", "TO1", "TD2", "TO1"),
+                ("contact2", "TD2", "TO2", None), ("flight", "TO2", "TD3", "TO2"), ("contact3", "TD3", "TO3", None),
+                ("flight", "TO3", "END", "TO3")]
+    for kind, e0, e1, origin in segments:
+        last = e1 == "END"
+        mask = (t >= ev[e0]) & ((t <= ev[e1]) if last else (t < ev[e1]))
+        if not mask.any():
+            continue
+        if kind == "flight":
+            qq, vv, aa = flight_state(model, ev[origin], state[origin][:2], t[mask], kf.phi)
+        else:
+            fun, x = state[kind]
+            qq, vv, aa = fun(t[mask], x)
+            support[mask] = CONTACTS[int(kind[-1]) - 1][2]
+        q[mask], v[mask], a[mask] = qq, vv, aa
+    return t, q, v, a, support.astype(str)
