@@ -47,7 +47,7 @@ def phase_window(data, name):
         raise JumperError(f"unknown phase {name!r} (expected one of {', '.join(PHASES)})")
     td, to, _ = PHASES[name]
     ev, t = data["events"], data["t"]
-    return (t >= ev[td] - MARGIN) & (t <= ev[to] + MARGIN)
+    return (t >= ev[td] - MARGIN) & (t <= ev[to] + MARGIN)  # phase 1 starts at touch-down: no approach flight
 
 
 def _peak(x) -> float:

@@ -38,7 +38,7 @@ EVENTS = ("START", "TD1", "MS1", "TO1", "XO1", "MF1", "TD2", "MS2", "TO2", "XO2"
           "END")
 # hip flexion, knee flexion, ankle dorsiflexion [deg] of each leg at each event (technique keyframes)
 LEGS = {
-    "right": {"START": (40, 30, -5), "TD1": (42, 15, -5), "MS1": (15, 40, 15), "TO1": (15, 25, -25),
+    "right": {"START": (45, 60, -5), "TD1": (42, 15, -5), "MS1": (15, 40, 15), "TO1": (15, 25, -25),
               "XO1": (-30, 8, -20), "MF1": (55, 100, 0), "TD2": (42, 15, -5), "MS2": (15, 45, 15), "TO2": (15, 25, -25),
               "XO2": (-30, 8, -20), "MF2": (-10, 80, -10), "TD3": (0, 95, -10), "MS3": (45, 100, 0), "TO3": (75, 85, 0),
               "XO3": (78, 75, 0), "END": (85, 40, 0)},
@@ -57,7 +57,7 @@ class Plan:
     approach_velocity: tuple[float, float] = (7.5, -0.5)
     takeoff_velocity: tuple[tuple[float, float], ...] = ((7.2, 2.3), (6.7, 2.0), (6.1, 2.7))
     contact_times: tuple[float, float, float] = (0.18, 0.21, 0.18)
-    approach_time: float = 0.10
+    approach_time: float = 0.06
     final_flight: float = 0.35
     trunk_angle: float = -95 * D
     takeoff_foot_rate: float = -18.0
@@ -318,16 +318,21 @@ def _assemble(model, plan, kf, state):
 
 
 def sample(motion: SyntheticMotion, model, rate: float = 100.0):
-    """Exact (t, q, v, a, support) of the synthetic motion at ``rate`` [Hz] from START to END."""
+    """Exact (t, q, v, a, support) of the synthetic motion at ``rate`` [Hz] from touch-down 1 to END.
+
+    The approach flight before touch-down 1 is not sampled: solved backwards from the touch-down, its landing
+    foot rises into the board from below (the touch-down conditions fix its velocity and acceleration, not the
+    side it comes from), so it is not a physical motion and is left out.
+    """
     kf, state, ev = motion.info["keyframes"], motion.info["state"], motion.events
-    t = np.arange(0.0, ev["END"] + 1e-12, 1.0 / rate)
+    t = ev["TD1"] + np.arange(0.0, ev["END"] - ev["TD1"] + 1e-12, 1.0 / rate)
     q = np.empty((len(t), 16))
     v, a = np.empty_like(q), np.empty_like(q)
     support = np.full(len(t), "flight", dtype=object)
     segments = [("flight", "START", "TD1", "TD1"), ("contact1", "TD1", "TO1", None), ("flight", "TO1", "TD2", "TO1"),
                 ("contact2", "TD2", "TO2", None), ("flight", "TO2", "TD3", "TO2"), ("contact3", "TD3", "TO3", None),
                 ("flight", "TO3", "END", "TO3")]
-    for kind, e0, e1, origin in segments:
+    for kind, e0, e1, origin in segments[1:]:
         last = e1 == "END"
         mask = (t >= ev[e0]) & ((t <= ev[e1]) if last else (t < ev[e1]))
         if not mask.any():

@@ -1,0 +1,118 @@
+"""The SYNTHETIC triple jump: physical invariants, and recovery of its ground truth by the analysis."""
+
+import numpy as np
+import pytest
+
+import jumper
+from jumper.model.kinematics import angular_momentum, centre_of_mass, point_kinematics
+from jumper.synthesis.run import PHASES, analyze_synthetic, synthesize
+
+
+@pytest.fixture(scope="module")
+def data(model):
+    return synthesize(model, rate=100.0)
+
+
+@pytest.fixture(scope="module")
+def solution(model, data):
+    return analyze_synthetic(model, data)
+
+
+def _flights(data):
+    ev, t = data["events"], data["t"]
+    bounds = [("TO1", "TD2"), ("TO2", "TD3"), ("TO3", "END")]
+    return [(t >= ev[a] + 1e-9) & (t < ev[b] - 1e-9) for a, b in bounds]
+
+
+def test_flights_are_ballistic(model, data):
+    for mask in _flights(data):
+        q, v, a = data["q"][mask], data["v"][mask], data["a"][mask]
+        L = angular_momentum(model, q, v)
+        assert np.ptp(L) < 1e-9 * max(1.0, np.abs(L).max())  # angular momentum about the COM constant
+        _, _, acc = centre_of_mass(model, q, v, a)
+        assert np.abs(acc - [0.0, -9.81]).max() < 1e-9  # the COM on a parabola
+        # and the velocity is the derivative of the position: the COM velocity changes by g dt
+        _, vel, _ = centre_of_mass(model, q, v, a)
+        dt = np.diff(data["t"][mask])
+        assert np.abs(np.diff(vel[:, 1]) + 9.81 * dt).max() < 1e-9
+
+
+def test_contacts_keep_P_on_the_ground_and_never_pull(model, data):
+    lam = data["truth_ground_reaction"]
+    for side in ("right", "left"):
+        rows = data["support"] == side
+        foot = 10 if side == "right" else 13
+        pos, vel, acc = point_kinematics(model, data["q"][rows], data["v"][rows], data["a"][rows], foot,
+                                         model.contact_xy[side])
+        assert np.abs(pos[:, 1]).max() < 1e-9 and np.abs(vel[:, 1]).max() < 1e-8
+    contact = data["support"] != "flight"
+    assert lam[contact, 1].min() > -1e-6 * model.weight  # the vertical reaction never pulls
+    # in flight nothing carries load; the free foot touches down tangentially (zero vertical velocity and
+    # acceleration), and the third derivative decides the side it comes from: measured, it dips at most 13.5 mm
+    # below the ground just before a touch-down (a known limitation of the synthesis, reported in its docs)
+    for side, foot in (("right", 10), ("left", 13)):
+        rows = data["support"] != side
+        pos = point_kinematics(model, data["q"][rows], data["v"][rows], data["a"][rows], foot, model.contact_xy[side])[0]
+        assert pos[:, 1].min() > -0.015
+
+
+@pytest.mark.parametrize("name", list(PHASES))
+def test_peak_vertical_reaction_in_range(model, data, name):
+    td, to, _ = PHASES[name]
+    rows = (data["t"] >= data["events"][td]) & (data["t"] < data["events"][to])
+    peak = data["truth_ground_reaction"][rows, 1].max() / model.weight
+    assert 2.5 <= peak <= 8.0  # the issue's bounds; the paper reports 3.54 / 4.62 / 5.14 BW
+
+
+def _model():
+    return jumper.load_model()
+
+
+def test_timing_and_distance(data):
+    ev = data["events"]
+    for (td, to, _), expected in zip(PHASES.values(), (0.18, 0.21, 0.18), strict=True):
+        assert ev[to] - ev[td] == pytest.approx(expected, abs=1e-9)
+    _, vel, _ = centre_of_mass(None or _model(), data["q"][:1], data["v"][:1], data["a"][:1])
+    assert vel[0, 0] == pytest.approx(7.5, abs=1e-6)  # run-up speed at touch-down 1 (the paper: about 7.5 m/s)
+
+
+def test_analysis_recovers_ground_truth(model, data, solution):
+    """Noise-free markers at 100 Hz, 10 Hz Butterworth: the smoothing costs accuracy near the contact edges.
+
+    Measured on this motion: contact RMSE 0.21 BW (R_y) and 0.17 BW (R_x), worst frames at the touch-downs where
+    the reaction rises from zero within 50 ms (a 10 Hz filter cannot follow that; the record also starts at the
+    first touch-down, an edge for the filter); flight residual 0.10 BW mean. Bounds: those figures plus about
+    20 %. This is the same loss the paper describes in Sect. 4.3.
+    """
+    G = model.weight
+    contact = data["support"] != "flight"
+    err = (solution.ground_reaction[contact, :2] - data["truth_ground_reaction"][contact, :2]) / G
+    rmse = np.sqrt((err**2).mean(axis=0))
+    assert rmse[1] < 0.25 and rmse[0] < 0.22, rmse
+    for td, to, _ in PHASES.values():
+        rows = (data["t"] >= data["events"][td]) & (data["t"] < data["events"][to])
+        assert abs(solution.ground_reaction[rows, 1].max() - data["truth_ground_reaction"][rows, 1].max()) < 0.3 * G
+    flight = data["support"] == "flight"
+    assert np.linalg.norm(solution.residual[flight, :2], axis=1).mean() < 0.13 * G
+    # torques of the upper body (measured: worst 31 % of their largest value, at the touch-downs)
+    tau_err = np.abs(solution.joint_torques[contact, :7] - data["truth_torques"][contact, :7])
+    assert tau_err.max() < 0.4 * np.abs(data["truth_torques"][:, :7]).max()
+
+
+def test_everything_is_labelled_synthetic(model, solution, tmp_path):
+    path = solution.to_csv(tmp_path / "r.csv")
+    assert path.read_text().startswith("# SYNTHETIC")
+
+
+def test_infeasible_muscle_frames_are_flagged_not_dropped(model, data, solution):
+    assert len(solution.status) == len(data["t"])
+    flagged = solution.status == "infeasible"
+    assert np.isnan(solution.muscle_forces[flagged]).all()
+    assert np.isfinite(solution.joint_torques).all() and np.isfinite(solution.ground_reaction).all()
+
+
+def test_bad_options():
+    with pytest.raises(jumper.JumperError, match="rate 5 Hz is outside"):
+        synthesize(None, rate=5)
+    with pytest.raises(jumper.JumperError, match="marker noise must be >= 0"):
+        synthesize(None, noise_mm=-1)
