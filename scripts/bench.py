@@ -66,13 +66,13 @@ def main(argv=None):
         q, v, a, p, p_ddot = motion(model, n)
         r = 1 if n >= 100_000 else repeat
 
-        def rnea_loop():
+        def rnea_loop(n=n, q=q, v=v, a=a):
             for k in range(n):
                 pin.rnea(pm, data, q[k], v[k], a[k])
 
         base = timed(rnea_loop, r)
-        det = timed(lambda: jumper.inverse_dynamics(model, p, p_ddot, "right", muscles=False), r)
-        full = timed(lambda: jumper.inverse_dynamics(model, p, p_ddot, "right"), r) if n <= 10_000 else None
+        det = timed(lambda p=p, p_ddot=p_ddot: jumper.inverse_dynamics(model, p, p_ddot, "right", muscles=False), r)
+        full = timed(lambda p=p, p_ddot=p_ddot: jumper.inverse_dynamics(model, p, p_ddot, "right"), r) if n <= 10_000 else None
         tracemalloc.start()
         jumper.inverse_dynamics(model, p, p_ddot, "right", muscles=False)
         peak = tracemalloc.get_traced_memory()[1]

@@ -10,6 +10,22 @@ def model():
     return jumper.load_model()
 
 
+@pytest.fixture(scope="session")
+def data(model):
+    """The SYNTHETIC triple jump sampled at 100 Hz (built once per test session)."""
+    from jumper.synthesis.run import synthesize
+
+    return synthesize(model, rate=100.0)
+
+
+@pytest.fixture(scope="session")
+def solution(model, data):
+    """The analysis of the synthetic markers (10 Hz Butterworth, known support schedule)."""
+    from jumper.synthesis.run import analyze_synthetic
+
+    return analyze_synthetic(model, data)
+
+
 def random_state(model, n, seed, spread=1.0):
     """Random consistent (q, v, a) and the matching (p, p_dot, p_ddot): seeded."""
     rng = np.random.default_rng(seed)

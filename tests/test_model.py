@@ -138,8 +138,8 @@ def test_scaled_paper_subject_is_close_to_the_paper_table():
     """de Leva's proportions vs the paper's own table (Table 1), same mass and height.
 
     Bounds, from the comparison itself: segment masses within 20 % (upper extremity differs most: de Leva's arm
-    is 11-17 % heavier), lengths within 20 % (de Leva's head, vertex to C7, is 16 % shorter than the paper's 290 mm), inertias within a
-    factor 2 (the paper's inertias are its own estimates).
+    is 11-17 % heavier), lengths within 20 % (de Leva's head, vertex to C7, is 16 % shorter than the paper's
+    290 mm), inertias within a factor 2 (the paper's inertias are its own estimates).
     """
     ours = {s.name: s for s in scale_model(76.0, 1.79, "male").segments}
     paper = {s.name: s for s in read_anthropometry(TOML).segments}

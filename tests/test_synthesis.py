@@ -5,17 +5,7 @@ import pytest
 
 import jumper
 from jumper.model.kinematics import angular_momentum, centre_of_mass, point_kinematics
-from jumper.synthesis.run import PHASES, analyze_synthetic, synthesize
-
-
-@pytest.fixture(scope="module")
-def data(model):
-    return synthesize(model, rate=100.0)
-
-
-@pytest.fixture(scope="module")
-def solution(model, data):
-    return analyze_synthetic(model, data)
+from jumper.synthesis.run import PHASES, synthesize
 
 
 def _flights(data):

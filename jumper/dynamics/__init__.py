@@ -1,0 +1,1 @@
+"""Dynamics: determinate problem, muscle paths, static optimization, joint reactions."""

@@ -1,0 +1,1 @@
+"""The model: names, anthropometry, URDF writer and loader, kinematics, postures."""

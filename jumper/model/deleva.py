@@ -23,7 +23,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from jumper.errors import JumperError
-from jumper.model.anthropometry import Anthropometry, Segment, read_anthropometry
+from jumper.model.anthropometry import Anthropometry, read_anthropometry
 
 # segment: (mass fraction, COM fraction from the proximal end, radius of gyration / length, length [mm]);
 # de Leva (1996) Table 4; stature of the mean subjects 1741 mm (male) and 1735 mm (female).

@@ -39,7 +39,7 @@ def p_from_angles(model, theta, x_T: float = 0.0, ground: float = 0.0) -> np.nda
 
 
 def standing_posture(model) -> np.ndarray:
-    """p (42,) of the upright posture standing on the ground (P at y = 0)."""
+    """P (42,) of the upright posture standing on the ground (P at y = 0)."""
     return p_from_angles(model, standing_angles(model))[0]
 
 

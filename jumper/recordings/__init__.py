@@ -1,0 +1,1 @@
+"""Recordings: base points, CSV markers, filtering and differentiation."""

@@ -143,5 +143,25 @@ def run(out_dir, phases=("hop", "step", "jump"), rate=100.0, noise_mm=0.0, seed=
     sol = analyze_synthetic(model, data, cutoff)
     sol.to_csv(out / "results.csv")
     summaries = [write_phase(sol, data, name, out / name) for name in phases]
+    write_playback(model, sol, out / "playback.npz")
     (out / "summary.md").write_text(summary_table(summaries))
     return summaries, sol, data
+
+
+def write_playback(model, sol, path):
+    """Arrays the meshcat viewer needs (``jumper view``): positions, angles, forces, points of application."""
+    from jumper.model.names import LEG_JOINTS
+    from jumper.recordings.base_points import distal_points
+
+    O, theta = sol.extra["joint_positions"], sol.extra["theta"]
+    points = np.full((sol.n_frames, 3, 2), np.nan)
+    for side in ("right", "left"):
+        rows = sol.support == side
+        for k, j in enumerate(LEG_JOINTS[side]):
+            points[rows, k] = O[rows, j + 1]
+    lengths = np.linalg.norm(distal_points(model), axis=1)
+    np.savez_compressed(path, time=sol.time, joint_positions=O, theta=theta, ground_reaction=sol.ground_reaction,
+                        contact_point=sol.contact_point, joint_reactions=sol.joint_reactions, reaction_points=points,
+                        body_weight=sol.body_weight, segment_lengths=lengths, synthetic=sol.synthetic,
+                        support=sol.support)
+    return path

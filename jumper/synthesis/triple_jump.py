@@ -27,9 +27,9 @@ import numpy as np
 
 from jumper.errors import JumperError
 from jumper.model.kinematics import centre_of_mass, point_kinematics
+from jumper.model.loading import GRAVITY
 from jumper.model.names import LEG_JOINTS, LEG_SEGMENTS
 from jumper.model.postures import sole_angle
-from jumper.model.loading import GRAVITY
 from jumper.synthesis.motion import flight_state, stance_state
 from jumper.synthesis.splines import Keyframe, evaluate
 
@@ -150,7 +150,7 @@ def _event_times(plan, flights):
 
 
 def _wrench(model, q, v, a):
-    """Base rows of rnea: the external wrench (force, moment about T) the state needs (N, 3)."""
+    """Return the base rows of rnea: the external wrench (force, moment about T) the state needs (N, 3)."""
     from jumper.dynamics.determinate import generalized_forces, segment_loads
     from jumper.model.kinematics import joint_and_com_positions, rigid_velocity_acceleration, segment_angles
 

@@ -30,7 +30,7 @@ def ground_truth(model, q, v, a, support):
 
 
 def synthetic_markers(model, q, noise_mm: float = 0.0, seed: int = 0) -> dict:
-    """Base points of the motion, with optional Gaussian marker noise [mm] (seeded)."""
+    """Return the base points of the motion, with optional Gaussian marker noise [mm] (seeded)."""
     pts = p_to_base_points(model, q)
     if noise_mm > 0:
         rng = np.random.default_rng(seed)

@@ -1,0 +1,68 @@
+"""The command line and the scripts: they run, write their outputs, and refuse bad options clearly."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import jumper
+from jumper.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_model_scale_writes_a_loadable_urdf(tmp_path, capsys):
+    out = tmp_path / "me.urdf"
+    assert main(["model", "scale", "--mass", "70", "--height", "1.8", "--sex", "female", "--out", str(out)]) == 0
+    assert jumper.load_model(out).mass == pytest.approx(70.0, rel=1e-9)
+    assert "conforming" in capsys.readouterr().out
+
+
+def test_model_urdf_regenerates_the_bundled_file(tmp_path):
+    out = tmp_path / "subject.urdf"
+    assert main(["model", "urdf", str(ROOT / "models" / "blajer2013_subject.toml"), "--out", str(out)]) == 0
+    assert out.read_text() == (ROOT / "models" / "blajer2013_subject.urdf").read_text()
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["phase", "leap"], "invalid choice: 'leap'"),  # unknown phase
+        (["triple-jump", "--rate", "-5"], "must be positive"),  # negative rate
+        (["triple-jump", "--noise-mm", "abc"], "not a number"),  # garbage
+        (["model", "scale", "--mass", "70", "--height", "1.8", "--sex", "x", "--out", "a.urdf"], "invalid choice"),
+    ],
+)
+def test_bad_options_exit_with_a_message(argv, message, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_user_errors_exit_nonzero_without_traceback(tmp_path, capsys):
+    assert main(["model", "scale", "--mass", "500", "--height", "1.8", "--sex", "male", "--out",
+                 str(tmp_path / "x.urdf")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("jumper: error: mass 500") and "Traceback" not in err
+    assert main(["view", str(tmp_path / "nothing")]) == 2
+
+
+def test_phase_script_runs_and_checks_its_residual(tmp_path):
+    """scripts/phase2_step.py end to end (its own assertion is on the ground reaction against the truth)."""
+    run = subprocess.run([sys.executable, str(ROOT / "scripts" / "phase2_step.py"), "--out", str(tmp_path)],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-2000:]
+    summary = json.loads((tmp_path / "step" / "summary.json").read_text())
+    assert 2.5 <= summary["peak_vertical_bw"] <= 8.0
+    assert (tmp_path / "step" / "panels.png").stat().st_size > 10_000
+    assert (tmp_path / "results.csv").read_text().startswith("# SYNTHETIC")
+
+
+def test_bench_quick_runs():
+    run = subprocess.run([sys.executable, str(ROOT / "scripts" / "bench.py"), "--quick"], capture_output=True,
+                         text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "ratio to rnea loop" in run.stdout
