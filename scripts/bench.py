@@ -103,7 +103,8 @@ def main(argv=None):
 
     sl = timed(slsqp, 1)
     sl_per = sl[0] / n_slsqp
-    unconverged = int(np.sum(res.status != "ok"))
+    unconverged = int(np.sum(res.status == "not converged"))
+    infeasible = int(np.sum(res.status == "infeasible"))
 
     lines = [
         f"Machine: {platform.machine()}, {platform.processor() or 'cpu'}, Python {platform.python_version()}, "
@@ -118,10 +119,11 @@ def main(argv=None):
                      f"{b[0] / n * 1e6:.2f} | {t[0] / b[0]:.2f} | {mem} |")
     lines += [
         "",
-        "| static optimization (cubic, Eq. 19) | frames | µs/frame | SLSQP µs/frame (200 frames) | speed-up | frames not ok |",
-        "|---|---:|---:|---:|---:|---:|",
+        "| static optimization (cubic, Eq. 19) | frames | µs/frame | SLSQP µs/frame (200 frames) | speed-up |"
+        " not converged | infeasible (flagged, proven by a Farkas certificate or LP) |",
+        "|---|---:|---:|---:|---:|---:|---:|",
         f"| semismooth dual Newton, vectorized | {n_so} | {so[0] / n_so * 1e6:.2f} | {sl_per * 1e6:.0f} | "
-        f"{sl_per / (so[0] / n_so):.0f}x | {unconverged} |",
+        f"{sl_per / (so[0] / n_so):.0f}x | {unconverged} | {infeasible} |",
     ]
     text = "\n".join(lines)
     print(text)
