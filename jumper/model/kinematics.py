@@ -16,9 +16,12 @@ import numpy as np
 from jumper.errors import JumperError
 from jumper.model.names import N_HINGES, N_SEGMENTS, NP, NQ
 
-CONSTRAINT_TOLERANCE = 0.05
-"""Largest joint-constraint violation [m] accepted when fitting q to measured p (generous: marker-based p with
-rescaled centre-of-mass locations, Sect. 4.2, violate the joint constraints by a few millimetres to centimetres)."""
+CONSTRAINT_TOLERANCE = 0.30
+"""Largest joint-constraint violation |Phi_j| [m] accepted in measured p before refusing it. Generous on purpose:
+marker-based p (Sect. 4.2) open the hinges where the model's geometry differs from the body's - a segment 20 %
+shorter than the model's opens its distal hinge by 0.2 x its length, and the shoulder markers of a real recording
+lie up to 16 cm off the model's trunk line (measured on the OpenCap drop jumps) - while a wrong column order opens
+them by metres. The violation is reported per frame in every result."""
 
 
 def rotate(theta: np.ndarray, xy: np.ndarray) -> np.ndarray:
@@ -105,7 +108,8 @@ def q_from_p(model, p: np.ndarray, tolerance: float | None = CONSTRAINT_TOLERANC
     -------
     q : ndarray, shape (N, 16)
     violation : ndarray, shape (N,)
-        Largest distance [m] between a measured and a fitted centre of mass: the joint-constraint violation.
+        Largest joint-constraint violation |Phi_j| [m] over the 13 hinges: the distance between the hinge as
+        placed from the parent's and from the child's measured centre of mass and angle.
 
     Raises
     ------
@@ -120,11 +124,15 @@ def q_from_p(model, p: np.ndarray, tolerance: float | None = CONSTRAINT_TOLERANC
     T = (C_meas - C0).mean(axis=1)
     phi = wrap_angle(theta[:, 1:] - theta[:, model.parent[1:]])
     q = q_from_angles(model, T, theta[:, 0], phi)
-    violation = np.linalg.norm(C_meas - (C0 + T[:, None, :]), axis=-1).max(axis=1)
+    child = np.arange(1, N_SEGMENTS)
+    parent = model.parent[child]
+    from_parent = C_meas[:, parent] + rotate(theta[:, parent], model.joint_xy[child] - model.com_xy[parent])
+    from_child = C_meas[:, child] + rotate(theta[:, child], -model.com_xy[child])
+    violation = np.linalg.norm(from_parent - from_child, axis=-1).max(axis=1)
     if tolerance is not None and np.any(violation > tolerance):
         frame = int(np.argmax(violation > tolerance))
         raise JumperError(
-            f"frame {frame}: p violates the joint constraints by {violation[frame] * 1e3:.1f} mm "
+            f"frame {frame}: p opens a hinge by {violation[frame] * 1e3:.1f} mm "
             f"(tolerance {tolerance * 1e3:.0f} mm); are the columns in segment order x_C, y_C, theta?"
         )
     return q, violation

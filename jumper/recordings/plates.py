@@ -1,0 +1,115 @@
+"""Force plates in the sagittal plane: wrenches from OpenSim ``.mot`` files, the support schedule they imply."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from jumper.errors import JumperError
+
+_AXES = {"X": 0, "Y": 1, "Z": 2}
+THRESHOLD = 20.0
+"""Vertical force [N] above which a plate counts as loaded."""
+
+
+def plates_from_mot(time, columns: dict, axes=("X", "Y"), where: str = "forces") -> list[dict]:
+    """Sagittal plate wrenches: a list of {"force": (N, 2), "cop": (N, 2), "moment": (N,)} in (forward, up).
+
+    Understands ``ground_force_<k>_v{x,y,z}`` / ``_p{x,y,z}`` / ``_m{x,y,z}`` (AddBiomechanics) and
+    ``[<k>_]ground_force_v{x,y,z}`` / ``[<k>_]ground_force_p{x,y,z}`` / ``[<k>_]ground_torque_{x,y,z}`` (OpenSim).
+    The moment is the free moment about the lateral axis (the axis normal to the sagittal plane) at the COP.
+    """
+    i, j = (_AXES[a] for a in axes)
+    lateral = "XYZ"[3 - i - j].lower()
+    prefixes = set()
+    for name in columns:
+        m = re.match(r"^(.*)ground_force_(\d+_)?vx$", name)
+        if m:
+            prefixes.add((m.group(1), m.group(2) or ""))
+    if not prefixes:
+        raise JumperError(f"{where}: no ground_force_*vx columns")
+    plates = []
+    for pre, num in sorted(prefixes):
+        def col(kind, axis, pre=pre, num=num):
+            names = [f"{pre}ground_force_{num}{kind}{axis}"]
+            if kind == "m":
+                names.append(f"{pre}ground_torque_{num}{axis}")
+            for name in names:
+                if name in columns:
+                    return columns[name]
+            if kind == "m":
+                return np.zeros_like(time)
+            raise JumperError(f"{where}: missing column {names[0]}")
+
+        F = np.column_stack((col("v", "xyz"[i]), col("v", "xyz"[j])))
+        cop = np.column_stack((col("p", "xyz"[i]), col("p", "xyz"[j])))
+        moment = col("m", lateral)
+        if _handed(i, j) < 0:
+            moment = -moment  # the lateral axis points the other way: flip the moment's sign
+        cop_lateral = col("p", lateral)
+        plates.append({"name": f"{pre}{num}".strip("_") or "1", "force": F, "cop": cop, "moment": moment,
+                       "cop_lateral": cop_lateral})
+    return plates
+
+
+def _handed(i, j) -> int:
+    """+1 if (forward, up, lateral) is a right-handed permutation of the lab axes, else -1."""
+    return 1 if (j - i) % 3 == 1 else -1
+
+
+def resample(plates, time, new_time) -> list[dict]:
+    """Plates linearly interpolated at ``new_time``."""
+    out = []
+    for p in plates:
+        out.append({"name": p["name"],
+                    "force": np.column_stack([np.interp(new_time, time, p["force"][:, k]) for k in (0, 1)]),
+                    "cop": np.column_stack([np.interp(new_time, time, p["cop"][:, k]) for k in (0, 1)]),
+                    "moment": np.interp(new_time, time, p["moment"]),
+                    "cop_lateral": np.interp(new_time, time, p["cop_lateral"])})
+    return out
+
+
+def assign_feet(plates, points, threshold=THRESHOLD, lateral=None) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Support label per frame ("flight", "right", "left", "double") and, per plate, the foot it carries.
+
+    A loaded plate belongs to the foot whose ankle-to-ball midpoint is nearest to its COP: in the horizontal plane
+    when ``lateral`` (base points with the lateral coordinate in column 0) is given, else along the run.
+    """
+    n = len(points["right_ankle"])
+
+    def where(side, pts, col):
+        return 0.5 * (pts[f"{side}_ankle"][:, col] + pts[f"{side}_ball"][:, col])
+
+    def distance(p, side):
+        d = (p["cop"][:, 0] - where(side, points, 0)) ** 2
+        if lateral is not None:
+            d = d + (p["cop_lateral"] - where(side, lateral, 0)) ** 2
+        return d
+
+    loaded = {"right": np.zeros(n, bool), "left": np.zeros(n, bool)}
+    owners = []
+    for p in plates:
+        on = p["force"][:, 1] > threshold
+        right = distance(p, "right") <= distance(p, "left")
+        owner = np.where(on, np.where(right, "right", "left"), "")
+        owners.append(owner)
+        loaded["right"] |= owner == "right"
+        loaded["left"] |= owner == "left"
+    support = np.where(loaded["right"] & loaded["left"], "double",
+                       np.where(loaded["right"], "right", np.where(loaded["left"], "left", "flight")))
+    return support, owners
+
+
+def foot_wrenches(plates, owners, P: dict) -> dict:
+    """Measured (R_x, R_y, M_P) on each foot (N, 3): plate forces summed, moments taken about that foot's P."""
+    n = len(owners[0])
+    out = {s: np.zeros((n, 3)) for s in ("right", "left")}
+    for p, owner in zip(plates, owners, strict=True):
+        for side in ("right", "left"):
+            rows = owner == side
+            F = p["force"][rows]
+            arm = p["cop"][rows] - P[side][rows]
+            out[side][rows, :2] += F
+            out[side][rows, 2] += arm[:, 0] * F[:, 1] - arm[:, 1] * F[:, 0] + p["moment"][rows]
+    return out
