@@ -146,7 +146,7 @@ def test_q_fit_round_trip(model):
 
 def test_q_fit_refuses_garbage(model):
     p = p_from_angles(model, standing_angles(model))
-    p[0, 3 * 5] += 0.2  # a forearm centre of mass 20 cm off
+    p[0, 3 * 5] += 0.5  # a forearm centre of mass 50 cm off (a garbled file, not a length mismatch)
     with pytest.raises(jumper.JumperError, match="frame 0: p opens a hinge by"):
         jumper.inverse_dynamics(model, p, np.zeros_like(p), "right")
 
