@@ -36,3 +36,59 @@ def analyze_points(model, t, points, support, cutoff=10.0, smoothing="butterwort
 
     p, p_ddot = coordinates_from_points(model, t, points, cutoff, smoothing)
     return jumper.inverse_dynamics(model, p, p_ddot, support, time=t, synthetic=synthetic, **options)
+
+
+def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, cutoff=10.0, out_dir=None):
+    """``jumper analyze``: a recording with plates -> results.csv, summary.txt and panels.png in ``out_dir``.
+
+    Single-support frames get the determinate solution (ground reaction computed, muscles, joint reactions);
+    double-support frames get the measured-force mode (torques from the plates, status "double: measured forces");
+    frames without load are flight. Without plates the support schedule would have to come from the feet's
+    kinematics, which is not implemented: the command then refuses (never guesses).
+    """
+    from pathlib import Path
+
+    import jumper
+    from jumper.dynamics.measured import contact_points, measured_force_dynamics
+    from jumper.plots import phase_panels
+    from jumper.recordings.markers_csv import read_markers_csv
+    from jumper.recordings.plates import foot_wrenches
+    from jumper.validation import load_trial
+
+    markers_path = Path(markers_path)
+    synthetic = False
+    if markers_path.suffix.lower() == ".csv":
+        t, points, support, comment = read_markers_csv(markers_path)
+        synthetic = "SYNTHETIC" in comment
+        if support is None:
+            raise JumperError(f"{markers_path}: no 'support' column and no force plates: the support schedule "
+                              "from the feet's kinematics is not implemented; give --forces")
+        estimated, feet = [], None
+    else:
+        if mapping_path is None or forces_path is None:
+            raise JumperError(f"{markers_path}: --mapping and --forces are needed for a .trc/.c3d recording")
+        data, points, estimated, plates, support, owners = load_trial(model, markers_path, forces_path, mapping_path)
+        t = data.time
+        feet = (plates, owners)
+    p, p_ddot = coordinates_from_points(model, t, points, cutoff)
+    single = np.where(np.isin(support, ("right", "left")), support, "flight")
+    sol = jumper.inverse_dynamics(model, p, p_ddot, single, time=t, synthetic=synthetic)
+    if feet is not None:
+        wrenches = foot_wrenches(feet[0], feet[1], contact_points(model, p))
+        tau, residual = measured_force_dynamics(model, p, p_ddot, wrenches)
+        double = support == "double"
+        sol.joint_torques[double] = tau[double]
+        sol.residual[double] = residual[double]
+        sol.status[double] = "double: measured forces"
+        sol.extra["measured_feet"] = wrenches
+    out = Path(out_dir) if out_dir else Path("out") / markers_path.stem
+    out.mkdir(parents=True, exist_ok=True)
+    sol.to_csv(out / "results.csv")
+    phase_panels(sol, out / "panels.png", markers_path.name, synthetic=synthetic)
+    counts = {k: int((support == k).sum()) for k in ("flight", "right", "left", "double")}
+    lines = [f"input: {markers_path}", f"frames: {len(t)} at {1 / np.diff(t).mean():.1f} Hz; support: {counts}",
+             f"estimated base points (flagged): {', '.join(estimated) or 'none'}",
+             f"largest hinge opening (joint-constraint violation): {sol.constraint_violation.max() * 1e3:.1f} mm",
+             f"muscle frames not solved: {int(np.isin(sol.status, ['infeasible', 'not converged']).sum())}"]
+    (out / "summary.txt").write_text("\n".join(lines) + "\n")
+    return sol, out

@@ -60,6 +60,16 @@ def _parser():
     ur.add_argument("anthropometry", help="TOML file (format: models/blajer2013_subject.toml)")
     ur.add_argument("--out", required=True, help="URDF file to write")
 
+    an = sub.add_parser("analyze", help="a recording: markers (+ plates) -> results.csv, summary, panels")
+    an.add_argument("input", help=".trc / .c3d markers, or a base-point .csv")
+    an.add_argument("--mapping", help="marker mapping TOML (models/mappings/)")
+    an.add_argument("--forces", help="OpenSim .mot with the plates")
+    an.add_argument("--mass", type=_positive(float), help="subject mass [kg] (with --height: a scaled model)")
+    an.add_argument("--height", type=_positive(float), help="subject height [m]")
+    an.add_argument("--sex", choices=("male", "female"), default="male")
+    an.add_argument("--cutoff", type=_positive(float), default=10.0, help="Butterworth cut-off [Hz] (default 10)")
+    an.add_argument("--out", help="output folder (default out/<input stem>)")
+
     view = sub.add_parser("view", help="meshcat playback of a result folder (needs the 'viewer' extra)")
     view.add_argument("result_dir")
     view.add_argument("--html", help="write a self-contained HTML page instead of serving")
@@ -101,6 +111,24 @@ def _dispatch(args) -> int:
 
         m = jumper.load_model(path)
         print(f"wrote {path} ({m.mass:.2f} kg); it loads as a conforming model")
+        return 0
+    if args.command == "analyze":
+        import tempfile
+
+        import jumper
+        from jumper.analysis import analyze_recording
+
+        model = jumper.load_model()
+        if args.mass or args.height:
+            if not (args.mass and args.height):
+                raise JumperError("--mass and --height go together")
+            from jumper.model.deleva import scale_model
+            from jumper.model.urdf_writer import write_urdf
+
+            path = Path(tempfile.mkdtemp()) / "subject.urdf"
+            model = jumper.load_model(write_urdf(scale_model(args.mass, args.height, args.sex), path))
+        _, out = analyze_recording(model, args.input, args.mapping, args.forces, args.cutoff, args.out)
+        print((out / "summary.txt").read_text() + f"outputs in {out}/")
         return 0
     if args.command == "view":
         from jumper.viewer import view_results

@@ -58,7 +58,8 @@ def phase_panels(sol, path, title: str, truth=None, synthetic: bool = False):
             a.axvspan(t[k] - 0.005, t[k] + 0.005, color="red", alpha=0.15, lw=0)
         contact = sol.support != "flight"
         a.fill_between(t, 0, 1, where=contact, transform=a.get_xaxis_transform(), color="0.9", zorder=0)
-        a.legend(fontsize=7)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=7)
     for a in ax[1]:
         a.set_xlabel("time [s]")
     label = "SYNTHETIC motion - " if synthetic else ""

@@ -66,3 +66,28 @@ def test_bench_quick_runs():
                          text=True, timeout=600)
     assert run.returncode == 0, run.stderr[-2000:]
     assert "ratio to rnea loop" in run.stdout
+
+
+DATA = ROOT.parent / "shared" / "data" / "opencap-subject4-dropjump"
+
+
+def test_analyze_a_drop_jump(tmp_path, capsys):
+    argv = ["analyze", str(DATA / "DJ1.trc"), "--mapping", str(ROOT / "models" / "mappings" / "opencap_subject4.toml"),
+            "--forces", str(DATA / "DJ1_grf.mot"), "--mass", "60.03", "--height", "1.68", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    text = (tmp_path / "summary.txt").read_text()
+    assert "estimated base points (flagged): head_top" in text and "'double':" in text
+    header = (tmp_path / "results.csv").read_text().splitlines()[0].split(",")
+    for column in ("time", "support", "ground_reaction_x", "ground_reaction_y", "ground_reaction_moment",
+                   "right_knee_torque", "m2_force", "support_knee_x_reaction"):
+        assert column in header
+
+
+def test_analyze_refuses_to_guess_the_support(tmp_path, capsys):
+    import numpy as np
+
+    from jumper.recordings.markers_csv import write_markers_csv
+
+    path = write_markers_csv(tmp_path / "m.csv", np.arange(5) * 0.01, {"neck": np.zeros((5, 2))})
+    assert main(["analyze", str(path)]) == 2
+    assert "support schedule from the feet's kinematics is not implemented" in capsys.readouterr().err

@@ -65,7 +65,7 @@ def _marker(markers, label, where):
 
 
 def apply_mapping(model, mapping: dict, markers2d: dict) -> tuple[dict, list[str]]:
-    """Base points {name: (N, 2)} from sagittal markers; also the list of estimated base points (flagged)."""
+    """Return base points {name: (N, 2)} from sagittal markers and the list of estimated ones (flagged)."""
     where = str(mapping["path"])
     out: dict[str, np.ndarray] = {}
     estimated = []

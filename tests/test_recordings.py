@@ -1,0 +1,117 @@
+"""Readers, gap filling, marker mappings, force plates, measured-force mode and the validation subset."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import jumper
+from jumper.recordings.filtering import fill_gaps
+from jumper.recordings.mapping import MAPPINGS_DIR, read_mapping
+from jumper.recordings.readers import read_c3d, read_mot, read_trc
+
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
+DJ = DATA / "opencap-subject4-dropjump"
+SPRINT = DATA / "dorn2012-sprint"
+
+
+def test_trc_reader_on_a_real_file():
+    d = read_trc(DJ / "DJ1.trc")
+    assert d.rate == 100.0 and len(d.time) == 269 and len(d.markers) == 51  # the data README's figures
+    assert d.markers["C7"].shape == (269, 3) and 1.4 < np.nanmean(d.markers["C7"][:, 1]) < 2.0
+
+
+def test_c3d_and_trc_of_the_sprint_agree():
+    """Two readers, two files of the same trial: C3D (mm, Y forward, Z up) vs TRC (m, X forward, Y up)."""
+    c3d, trc = read_c3d(SPRINT / "JA1Gait35.c3d"), read_trc(SPRINT / "JA1Gait35.trc")
+    assert "units mm -> m" in c3d.notes[0]
+    a = c3d.sagittal(("Y", "Z"))["C7"]
+    b = trc.sagittal(("X", "Y"))["C7"]
+    # measured: the TRC's frame k is the C3D's frame k + 2 (8 ms; the data README says about one frame), in the
+    # same lab origin; the export smoothed the markers by about a millimetre
+    d = a[2:322] - b[:320]
+    assert np.abs(d).max() < 2e-3  # same trajectory within 2 mm
+
+
+def _write(tmp_path, name, text):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_truncated_and_foreign_files_are_refused(tmp_path):
+    lines = (DJ / "DJ1.trc").read_text().splitlines()
+    bad = lines[:8] + [lines[8][: len(lines[8]) // 2]]
+    with pytest.raises(jumper.JumperError, match=r"line 9 has \d+ fields, expected 155 \(truncated file\?\)"):
+        read_trc(_write(tmp_path, "cut.trc", "\n".join(bad)))
+    with pytest.raises(jumper.JumperError, match="not a .trc file"):
+        read_trc(_write(tmp_path, "x.trc", "hello\n" * 10))
+    with pytest.raises(jumper.JumperError, match="no 'endheader' line"):
+        read_mot(_write(tmp_path, "x.mot", "time\tf\n0\t1\n"))
+    with pytest.raises(jumper.JumperError, match="cannot read"):
+        read_trc(tmp_path / "missing.trc")
+    with pytest.raises(jumper.JumperError, match="unreadable C3D"):
+        read_c3d(_write(tmp_path, "x.c3d", "not a c3d"))
+
+
+def test_gaps_short_filled_long_refused():
+    t = np.linspace(0, 1, 101)
+    x = np.column_stack((np.sin(t), np.cos(t)))
+    y = x.copy()
+    y[40:43] = np.nan
+    filled, mask = fill_gaps(y, 5, "marker R_knee")
+    assert mask.sum() == 3 and np.abs(filled - x).max() < 1e-6
+    y[50:70] = np.nan
+    with pytest.raises(jumper.JumperError, match="marker R_knee: gap of 20 frames at frames 50-69"):
+        fill_gaps(y, 5, "marker R_knee")
+
+
+def test_mapping_errors_name_point_and_marker(tmp_path, model):
+    from jumper.recordings.mapping import apply_mapping
+
+    text = (MAPPINGS_DIR / "opencap_subject4.toml").read_text()
+    with pytest.raises(jumper.JumperError, match="no rule for base points right_knee"):
+        read_mapping(_write(tmp_path, "m.toml", text.replace('right_knee = { marker = "r_knee" }', "")))
+    mapping = read_mapping(_write(tmp_path, "m2.toml", text.replace('"r_knee"', '"R_KNEE_LAT"')))
+    markers = read_trc(DJ / "DJ1.trc").sagittal()
+    with pytest.raises(jumper.JumperError, match="marker 'R_KNEE_LAT' is not in the recording"):
+        apply_mapping(model, mapping, markers)
+
+
+def test_plates_carry_the_feet_the_readme_says(model):
+    from jumper.validation import load_trial
+
+    _, _, estimated, plates, support, owners = load_trial(model, DJ / "DJ1.trc", DJ / "DJ1_grf.mot",
+                                                          MAPPINGS_DIR / "opencap_subject4.toml")
+    assert set(estimated) == {"head_top", "thorax", "lumbar", "right_hand", "left_hand"}
+    assert set(owners[0][owners[0] != ""]) == {"right"} and set(owners[1][owners[1] != ""]) == {"left"}
+    assert (support == "double").sum() > 50  # the drop-jump landing and rebound on both plates
+
+
+def test_measured_force_mode_reproduces_the_determinate_solution(model, data, solution):
+    """Feeding the determinate ground reaction back as 'measured' gives the same torques and no residual."""
+    from jumper.analysis import coordinates_from_points
+    from jumper.dynamics.measured import measured_force_dynamics
+
+    p, p_ddot = coordinates_from_points(model, data["t"], data["points"])
+    feet = {s: np.where((solution.support == s)[:, None], solution.ground_reaction, 0.0) for s in ("right", "left")}
+    tau, residual = measured_force_dynamics(model, p, p_ddot, feet)
+    contact = solution.support != "flight"
+    assert np.abs(tau - solution.joint_torques).max() < 1e-9 * np.abs(solution.joint_torques).max()
+    assert np.abs(residual[contact]).max() < 1e-9 * model.weight
+
+
+def test_validation_subset_on_a_drop_jump():
+    """DJ1 at 10 Hz (docs/validation.md has all six): measured 0.146 BW vertical RMSE, 0.165 BW flight residual."""
+    import tempfile
+
+    from jumper.model.deleva import scale_model
+    from jumper.model.urdf_writer import write_urdf
+    from jumper.validation import validate_trial
+
+    with tempfile.TemporaryDirectory() as tmp:
+        m = jumper.load_model(write_urdf(scale_model(60.03, 1.68, "male"), Path(tmp) / "s4.urdf"))
+        v = validate_trial(m, DJ / "DJ1.trc", DJ / "DJ1_grf.mot", MAPPINGS_DIR / "opencap_subject4.toml")
+    assert v.rmse_vertical < 0.2 and v.correlation_vertical > 0.9
+    assert v.flight_residual < 0.2
+    assert v.implied_mass == pytest.approx(60.03, rel=0.05)  # the static trial's mass (data README)
