@@ -54,7 +54,7 @@ def phase_panels(sol, path, title: str, truth=None, synthetic: bool = False):
     ax[1, 1].set_ylabel("joint reaction / G")
     bad = (sol.status != "ok") & (sol.status != "flight")
     for a in ax.ravel():
-        for k in np.flatnonzero(bad):
+        for k in np.flatnonzero(bad).tolist():
             a.axvspan(t[k] - 0.005, t[k] + 0.005, color="red", alpha=0.15, lw=0)
         contact = sol.support != "flight"
         a.fill_between(t, 0, 1, where=contact, transform=a.get_xaxis_transform(), color="0.9", zorder=0)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -28,7 +29,7 @@ class InverseDynamicsSolution:
     status : (N,) str, per-frame status: "ok", "flight", or why the muscle problem failed
     """
 
-    model: object
+    model: Any
     support: np.ndarray
     ground_reaction: np.ndarray
     residual: np.ndarray

@@ -76,3 +76,9 @@ def test_meshcat_only_in_the_viewer():
 def test_modules_stay_readable():
     for path in (ROOT / "jumper").rglob("*.py"):
         assert len(path.read_text().splitlines()) <= 420, path
+
+
+def test_mypy_is_clean():
+    """Type-check configuration in pyproject.toml ([tool.mypy]), enforced here."""
+    run = subprocess.run([sys.executable, "-m", "mypy"], cwd=ROOT, capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout[-3000:]

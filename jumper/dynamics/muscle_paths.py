@@ -127,7 +127,7 @@ def leg_muscle_geometry(model, O, theta, side: str, wrapping: str = "always") ->
         else:
             w = mus.wrap
             sw = w.segment(side)
-            K = O[:, joint_child[w.joint]] + point_position(model, O, theta, sw, (w.center_xi, 0.0)) - O[:, sw]
+            K = O[:, joint_child[w.joint]] + point_position(model, O, theta, sw, np.array([w.center_xi, 0.0])) - O[:, sw]
             s = w.winding
             tangents = []
             for X, seg_x, label, arriving in ((A, so, "origin", True), (B, si, "insertion", False)):

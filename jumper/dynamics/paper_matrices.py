@@ -43,7 +43,7 @@ def D_matrix(model, p: np.ndarray) -> np.ndarray:
         D[3 * i + 2, 2] = 1.0
     for j in range(N_HINGES):
         c, col, s = j + 1, model.hinge_v_index[j], model.hinge_sign[j]
-        for i in np.flatnonzero(model.subtree[c]):
+        for i in np.flatnonzero(model.subtree[c]).tolist():
             D[3 * i : 3 * i + 2, col] = s * perp(C[0, i] - O[0, c])
             D[3 * i + 2, col] = s
     return D

@@ -107,7 +107,7 @@ def read_anthropometry(path: str | Path) -> Anthropometry:
             fields["joint_eta_mm"] = _value(t, "joint_eta_mm", where)
             joint_xy = (fields["joint_xi_mm"].value / 1e3, fields["joint_eta_mm"].value / 1e3)
         else:
-            expected_parent = expected_joint = None
+            expected_parent, expected_joint = None, None  # the head has no parent
             joint_xy = (0.0, 0.0)
         if fields["mass_kg"].value <= 0 or fields["inertia_kg_m2"].value <= 0:
             raise JumperError(f"{where}: mass and inertia must be positive")

@@ -21,13 +21,14 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 from jumper.errors import JumperError
-from jumper.model.anthropometry import Anthropometry, read_anthropometry
+from jumper.model.anthropometry import Anthropometry, Segment, read_anthropometry
 
 # segment: (mass fraction, COM fraction from the proximal end, radius of gyration / length, length [mm]);
 # de Leva (1996) Table 4; stature of the mean subjects 1741 mm (male) and 1735 mm (female).
-DE_LEVA = {
+DE_LEVA: dict[str, dict[str, Any]] = {
     "male": {
         "stature": 1741.0,
         "head": (0.0694, 0.5002, 0.315, 242.9),
@@ -74,7 +75,7 @@ def scale_model(mass: float, height: float, sex: str, reference: str | Path = RE
         return dict(length=length, com_xy=(com_frac * length, 0.0), mass=m, inertia=m * (gyr * length) ** 2,
                     sources={"all": src})
 
-    out: dict[str, dict] = {}
+    out: dict[str, dict[str, Any]] = {}
     mf, cf, gy, ln = t["head"]
     out["head"] = seg("head", mf, cf, gy, ln * k, "de Leva (1996) Table 4: head")
     # trunk split in the reference subject's proportions
@@ -125,7 +126,7 @@ def scale_model(mass: float, height: float, sex: str, reference: str | Path = RE
         ratio = mass / total
         v["mass"] *= ratio
         v["inertia"] *= ratio
-    segments = []
+    segments: list[Segment] = []
     for r in ref.segments:
         v = out[r.name]
         if r.parent is None:
@@ -145,9 +146,9 @@ def scale_model(mass: float, height: float, sex: str, reference: str | Path = RE
     # de Leva's segment lengths plus the ankle height do not add up exactly to his stature (overlaps at the head
     # and the hip): scale every length by one common factor so that the standing height is the requested one
     c = height / a.standing_height()
-    segments = tuple(
+    scaled = tuple(
         replace(s, joint_xy=(s.joint_xy[0] * c, s.joint_xy[1] * c), length=s.length * c,
                 com_xy=(s.com_xy[0] * c, s.com_xy[1] * c), inertia=s.inertia * c * c)
         for s in segments
     )
-    return replace(a, segments=segments, heel_xy=(heel[0] * c, heel[1] * c), toe_xy=(toe[0] * c, toe[1] * c))
+    return replace(a, segments=scaled, heel_xy=(heel[0] * c, heel[1] * c), toe_xy=(toe[0] * c, toe[1] * c))

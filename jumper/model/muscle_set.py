@@ -98,7 +98,7 @@ def _number(table: dict, key: str, where: str) -> float:
     item = table.get(key)
     value = item.get("value") if isinstance(item, dict) else item
     try:
-        out = float(value)
+        out = float(value)  # type: ignore[arg-type]  # None and strings are turned into a JumperError below
     except (TypeError, ValueError):
         raise JumperError(f"{where}: '{key}' must be a number, got {value!r}") from None
     if not math.isfinite(out):

@@ -186,7 +186,7 @@ def build_triple_jump(model=None, plan: Plan | None = None) -> SyntheticMotion:
     plan = plan or Plan()
     flights = list(plan.first_guess_flights)
     kf = _Keyframes(model, _event_times(plan, flights))
-    state = {}
+    state: dict[str, tuple] = {}
 
     # 1. touch-down 1, the end of the approach flight: P on the board (x = 0), P_dot = P_ddot = 0
     side = "right"
@@ -338,6 +338,7 @@ def sample(motion: SyntheticMotion, model, rate: float = 100.0):
         if not mask.any():
             continue
         if kind == "flight":
+            assert origin is not None
             qq, vv, aa = flight_state(model, ev[origin], state[origin][:2], t[mask], kf.phi)
         else:
             fun, x = state[kind]
