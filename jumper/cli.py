@@ -56,6 +56,8 @@ def _parser():
     sc.add_argument("--height", type=_positive(float), required=True, help="standing height [m]")
     sc.add_argument("--sex", choices=("male", "female"), required=True)
     sc.add_argument("--out", required=True, help="URDF file to write")
+    sc.add_argument("--with-muscles", action="store_true",
+                    help="also write <stem>_muscles.toml: the paper's muscle geometry scaled by segment lengths")
     ur = msub.add_parser("urdf", help="regenerate a URDF from an anthropometry TOML file")
     ur.add_argument("anthropometry", help="TOML file (format: models/blajer2013_subject.toml)")
     ur.add_argument("--out", required=True, help="URDF file to write")
@@ -74,6 +76,15 @@ def _parser():
     view.add_argument("result_dir")
     view.add_argument("--html", help="write a self-contained HTML page instead of serving")
     return parser
+
+
+def _write_muscles(scaled, urdf_path: Path):
+    from jumper.model.deleva import muscle_ratios
+    from jumper.model.loading import MODELS_DIR
+    from jumper.model.muscle_set import write_scaled_muscle_file
+
+    write_scaled_muscle_file(MODELS_DIR / "blajer2013_subject_muscles.toml", muscle_ratios(scaled),
+                             urdf_path.with_name(urdf_path.stem + "_muscles.toml"))
 
 
 def main(argv=None) -> int:
@@ -102,7 +113,10 @@ def _dispatch(args) -> int:
         if args.model_command == "scale":
             from jumper.model.deleva import scale_model
 
-            path = write_urdf(scale_model(args.mass, args.height, args.sex), args.out)
+            scaled = scale_model(args.mass, args.height, args.sex)
+            path = write_urdf(scaled, args.out)
+            if args.with_muscles:
+                _write_muscles(scaled, path)
         else:
             from jumper.model.anthropometry import read_anthropometry
 
@@ -126,7 +140,10 @@ def _dispatch(args) -> int:
             from jumper.model.urdf_writer import write_urdf
 
             path = Path(tempfile.mkdtemp()) / "subject.urdf"
-            model = jumper.load_model(write_urdf(scale_model(args.mass, args.height, args.sex), path))
+            scaled = scale_model(args.mass, args.height, args.sex)
+            write_urdf(scaled, path)
+            _write_muscles(scaled, path)
+            model = jumper.load_model(path)
         _, out = analyze_recording(model, args.input, args.mapping, args.forces, args.cutoff, args.out)
         print((out / "summary.txt").read_text() + f"outputs in {out}/")
         return 0

@@ -20,6 +20,16 @@ def test_model_scale_writes_a_loadable_urdf(tmp_path, capsys):
     assert "conforming" in capsys.readouterr().out
 
 
+def test_model_scale_with_muscles(tmp_path):
+    out = tmp_path / "me.urdf"
+    assert main(["model", "scale", "--mass", "60", "--height", "1.68", "--sex", "male", "--out", str(out),
+                 "--with-muscles"]) == 0
+    m = jumper.load_model(out)
+    assert m.muscles is not None and m.muscles.keys == ("m1", "m2", "m3", "m4", "m5", "m6", "m7", "m8", "m9")
+    paper = jumper.load_model()
+    assert m.muscles.muscles[1].wrap.radius < paper.muscles.muscles[1].wrap.radius  # a smaller knee
+
+
 def test_model_urdf_regenerates_the_bundled_file(tmp_path):
     out = tmp_path / "subject.urdf"
     assert main(["model", "urdf", str(ROOT / "models" / "blajer2013_subject.toml"), "--out", str(out)]) == 0
@@ -77,6 +87,10 @@ def test_analyze_a_drop_jump(tmp_path, capsys):
     assert main(argv) == 0
     text = (tmp_path / "summary.txt").read_text()
     assert "estimated base points (flagged): head_top" in text and "'double':" in text
+    import csv
+
+    status = [row["status"] for row in csv.DictReader((tmp_path / "results.csv").open())]
+    assert "double: measured forces, left leg" in status  # muscles in double support, statuses not truncated
     header = (tmp_path / "results.csv").read_text().splitlines()[0].split(",")
     for column in ("time", "support", "ground_reaction_x", "ground_reaction_y", "ground_reaction_moment",
                    "right_knee_torque", "m2_force", "support_knee_x_reaction"):

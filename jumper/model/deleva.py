@@ -57,6 +57,16 @@ _TRUNK = ("upper_trunk", "middle_trunk", "lower_trunk")
 REFERENCE = Path(__file__).resolve().parents[2] / "models" / "blajer2013_subject.toml"
 
 
+def muscle_ratios(scaled: Anthropometry, reference: str | Path = REFERENCE) -> dict[str, float]:
+    """Segment-length ratios (scaled / reference) per muscle segment role: pelvis, thigh, shank, foot."""
+    ref = {s.name: s for s in read_anthropometry(reference).segments}
+    new = {s.name: s for s in scaled.segments}
+    return {"pelvis": new["right_thigh"].joint_xy[0] / ref["right_thigh"].joint_xy[0],
+            "thigh": new["right_thigh"].length / ref["right_thigh"].length,
+            "shank": new["right_shank"].length / ref["right_shank"].length,
+            "foot": new["right_foot"].length / ref["right_foot"].length}
+
+
 def scale_model(mass: float, height: float, sex: str, reference: str | Path = REFERENCE) -> Anthropometry:
     """Anthropometry for a subject of ``mass`` [kg], ``height`` [m] and ``sex`` ("male" | "female")."""
     if sex not in DE_LEVA:

@@ -149,3 +149,32 @@ def read_muscle_set(path: str | Path) -> MuscleSet:
     if not 0 <= lo < hi:
         raise JumperError(f"{path}: need 0 <= stress_min < stress_max, got {lo} and {hi} Pa")
     return MuscleSet(path, tuple(muscles), lo, hi)
+
+
+def write_scaled_muscle_file(reference: Path, ratios: dict[str, float], out: Path) -> Path:
+    """Write a muscle file for another anthropometry, scaled from ``reference``.
+
+    Attachments (xi, eta) are scaled per segment role by ``ratios`` (new / reference segment length: pelvis,
+    thigh, shank, foot), wrap radii and centres by the ratio of the segment carrying them. Every value says so.
+    """
+    raw = tomllib.loads(Path(reference).read_text())
+    lines = [f"# Scaled by jumper from {Path(reference).name} (segment-length ratios {ratios}).",
+             f'stress_min_MPa = {{ value = {_number(raw, "stress_min_MPa", str(reference))}, source = "as reference" }}',
+             f'stress_max_MPa = {{ value = {_number(raw, "stress_max_MPa", str(reference))}, source = "as reference" }}']
+    for key, t in raw.get("muscles", {}).items():
+        lines += ["", f"[muscles.{key}]", f'name = "{t.get("name", key)}"',
+                  f'area_mm2 = {{ value = {_number(t, "area_mm2", key)}, source = "as reference" }}']
+        for end in ("origin", "insertion"):
+            e = t[end]
+            r = ratios[e["segment"]]
+            lines.append(f'{end} = {{ segment = "{e["segment"]}", xi_mm = {float(e["xi_mm"]) * r:.3f}, '
+                         f'eta_mm = {float(e["eta_mm"]) * r:.3f}, source = "reference scaled by {r:.4f}" }}')
+        if "wrap" in t:
+            w = t["wrap"]
+            r = ratios[w["segment"]]
+            lines.append(f'wrap = {{ joint = "{w["joint"]}", segment = "{w["segment"]}", '
+                         f'center_xi_mm = {float(w["center_xi_mm"]) * r:.3f}, radius_mm = {float(w["radius_mm"]) * r:.3f}, '
+                         f'side = "{w["side"]}", source = "reference scaled by {r:.4f}" }}')
+    out = Path(out)
+    out.write_text("\n".join(lines) + "\n")
+    return out
