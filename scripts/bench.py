@@ -103,6 +103,35 @@ def main(argv=None):
 
     sl = timed(slsqp, 1)
     sl_per = sl[0] / n_slsqp
+
+    def proxsuite_sqp():
+        """SQP on the cubic cost with proxsuite QP subproblems (Newton model 3 s^2 d + 3 s d^2), 200 frames."""
+        import proxsuite
+
+        worst = 0.0
+        for k in range(n_slsqp):
+            s = np.full(9, 0.3)
+            qp = proxsuite.proxqp.dense.QP(9, 3, 0, True)  # with box constraints
+            qp.settings.eps_abs = 1e-10
+            qp.settings.eps_rel = 0.0
+            for it in range(50):
+                P = np.diag(6.0 * s)
+                g = 3.0 * s**2
+                if it == 0:
+                    qp.init(P, g, H[k], tau[k] - H[k] @ s, None, None, None, 0.01 - s, 0.6 - s)
+                else:
+                    qp.update(P, g, H[k], tau[k] - H[k] @ s, None, None, None, 0.01 - s, 0.6 - s)
+                qp.solve()
+                d = qp.results.x
+                s = np.clip(s + d, 0.01, 0.6)
+                if np.abs(d).max() < 1e-10:
+                    break
+            worst = max(worst, float(np.abs(s - res.sigma[k] / 1e6).max()) if np.isfinite(res.sigma[k]).all() else 0.0)
+        return worst
+
+    t0 = time.perf_counter()
+    sqp_diff = proxsuite_sqp()
+    sqp_per = (time.perf_counter() - t0) / n_slsqp
     unconverged = int(np.sum(res.status == "not converged"))
     infeasible = int(np.sum(res.status == "infeasible"))
 
@@ -124,6 +153,9 @@ def main(argv=None):
         "|---|---:|---:|---:|---:|---:|---:|",
         f"| semismooth dual Newton, vectorized | {n_so} | {so[0] / n_so * 1e6:.2f} | {sl_per * 1e6:.0f} | "
         f"{sl_per / (so[0] / n_so):.0f}x | {unconverged} | {infeasible} |",
+        "",
+        f"proxsuite SQP (QP subproblems with proxqp, 200 frames): {sqp_per * 1e6:.0f} µs/frame, "
+        f"{sqp_per / (so[0] / n_so):.0f}x slower than ours; largest stress difference to ours {sqp_diff:.1e} MPa.",
     ]
     text = "\n".join(lines)
     print(text)
