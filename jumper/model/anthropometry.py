@@ -7,12 +7,12 @@ The file format is documented at the top of ``models/blajer2013_subject.toml``. 
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from jumper.errors import JumperError
 from jumper.model.names import JOINT_NAMES, PARENT_SEGMENT, SEGMENT_NAMES
+from jumper.toml_io import read_toml
 
 
 @dataclass(frozen=True)
@@ -80,12 +80,7 @@ def _value(table: dict, key: str, where: str) -> Value:
 def read_anthropometry(path: str | Path) -> Anthropometry:
     """Read an anthropometry TOML file (mm, kg, kg m^2 at the file boundary; SI inside)."""
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except OSError as exc:
-        raise JumperError(f"{path}: cannot read anthropometry file ({exc.strerror})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise JumperError(f"{path}: not valid TOML ({exc})") from None
+    raw = read_toml(path, "anthropometry file")
     subject = raw.get("subject", {})
     segments_raw = raw.get("segments", {})
     segments = []

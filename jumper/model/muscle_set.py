@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from jumper.errors import JumperError
+from jumper.toml_io import read_toml
 
 ROLES = ("pelvis", "thigh", "shank", "foot")
 JOINT_ROLES = ("hip", "knee", "ankle")
@@ -115,12 +116,7 @@ def _attachment(table, where) -> Attachment:
 def read_muscle_set(path: str | Path) -> MuscleSet:
     """Read a muscle file (format: ``models/blajer2013_subject_muscles.toml``)."""
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except OSError as exc:
-        raise JumperError(f"{path}: cannot read muscle file ({exc.strerror})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise JumperError(f"{path}: not valid TOML ({exc})") from None
+    raw = read_toml(path, "muscle file")
     muscles = []
     for key, t in raw.get("muscles", {}).items():
         where = f"{path}: muscle {key}"

@@ -23,13 +23,13 @@ Estimates (always flagged in the output):
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from jumper.errors import JumperError
 from jumper.recordings.base_points import BASE_POINTS, distal_points
+from jumper.toml_io import read_toml
 
 MAPPINGS_DIR = Path(__file__).resolve().parents[2] / "models" / "mappings"
 
@@ -37,12 +37,7 @@ MAPPINGS_DIR = Path(__file__).resolve().parents[2] / "models" / "mappings"
 def read_mapping(path) -> dict:
     """Read and check a mapping file; returns {"axes": (forward, up), "points": {base point: spec}}."""
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except OSError as exc:
-        raise JumperError(f"{path}: cannot read mapping ({exc.strerror})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise JumperError(f"{path}: not valid TOML ({exc})") from None
+    raw = read_toml(path, "mapping")
     axes = raw.get("axes", {})
     points = raw.get("points", {})
     missing = [b for b in BASE_POINTS if b not in points]
