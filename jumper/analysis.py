@@ -91,7 +91,7 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
              f"estimated base points (flagged): {', '.join(estimated) or 'none'}",
              f"largest hinge opening (joint-constraint violation): {sol.constraint_violation.max() * 1e3:.1f} mm",
              f"muscle frames not solved: {int(np.isin(sol.status, ['infeasible', 'not converged']).sum())}"]
-    (out / "summary.txt").write_text("\n".join(lines) + "\n")
+    (out / "summary.txt").write_text("\n".join(lines) + "\n", encoding="utf-8")
     return sol, out
 
 

@@ -104,7 +104,7 @@ def _dispatch(args) -> int:
         phases = ("hop", "step", "jump") if args.command == "triple-jump" else (args.name,)
         out = Path(args.out) if args.command == "triple-jump" or args.out != "out/triple_jump" else Path("out") / args.name
         summaries, sol, _ = run(out, phases, args.rate, args.noise_mm, args.seed, args.cutoff)
-        print((out / "summary.md").read_text())
+        print((out / "summary.md").read_text(encoding="utf-8"))
         print(f"outputs in {out}/ (markers.csv, results.csv, <phase>/panels.png, results.csv, summary.json)")
         return 0
     if args.command == "model":
@@ -145,7 +145,7 @@ def _dispatch(args) -> int:
             _write_muscles(scaled, path)
             model = jumper.load_model(path)
         _, out = analyze_recording(model, args.input, args.mapping, args.forces, args.cutoff, args.out)
-        print((out / "summary.txt").read_text() + f"outputs in {out}/")
+        print((out / "summary.txt").read_text(encoding="utf-8") + f"outputs in {out}/")
         return 0
     if args.command == "view":
         from jumper.viewer import view_results

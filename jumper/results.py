@@ -129,7 +129,7 @@ class InverseDynamicsSolution:
         path = Path(path)
         cols = self.columns()
         names = list(cols)
-        with path.open("w", newline="") as fh:
+        with path.open("w", newline="", encoding="utf-8") as fh:
             if self.synthetic:
                 fh.write("# SYNTHETIC motion (jumper.synthesis), not a measurement\n")
             writer = csv.writer(fh)

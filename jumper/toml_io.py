@@ -12,7 +12,7 @@ def read_toml(path: str | Path, what: str) -> dict:
     """Parse a TOML file; ``what`` names the kind of file in the error messages."""
     path = Path(path)
     try:
-        return tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise JumperError(f"{path}: cannot read {what} ({exc.strerror})") from None
     except tomllib.TOMLDecodeError as exc:

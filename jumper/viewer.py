@@ -127,7 +127,7 @@ def write_html(result_dir, html_path, play: bool = True) -> Path:
               f"{label}magenta: ground reaction, orange: supporting-leg joint reactions; 1 m = {BW_PER_METRE:g} BW</div>")
     html = html.replace("<body>", "<body>" + legend, 1)
     out = Path(html_path)
-    out.write_text(html)
+    out.write_text(html, encoding="utf-8")
     return out
 
 

@@ -13,7 +13,7 @@ def main(name, argv=None):
     parser.add_argument("--noise-mm", type=float, default=0.0)
     args = parser.parse_args(argv)
     summaries, sol, data = run(args.out, (name,), noise_mm=args.noise_mm)
-    print(open(f"{args.out}/summary.md").read())
+    print(open(f"{args.out}/summary.md", encoding="utf-8").read())
     # physical residual: inside the contact the computed vertical reaction follows the true one
     mask = phase_window(data, name) & (sol.support != "flight")
     err = np.abs(sol.ground_reaction[mask, 1] - data["truth_ground_reaction"][mask, 1]) / sol.body_weight

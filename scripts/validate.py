@@ -96,7 +96,7 @@ def main(argv=None):
         "(needs a 3-segment leg model).",
         "",
     ] + [f"![{v.name}](validation/{v.name}.png)" for v in at10]
-    (out / "validation.md").write_text("\n".join(lines) + "\n")
+    (out / "validation.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
     print("\n".join(lines[:12 + len(rows)]))
     # physical residual: the whole-body balance follows the plates
     assert all(v.correlation_vertical > 0.75 for v in at10)

@@ -33,7 +33,7 @@ def test_model_scale_with_muscles(tmp_path):
 def test_model_urdf_regenerates_the_bundled_file(tmp_path):
     out = tmp_path / "subject.urdf"
     assert main(["model", "urdf", str(ROOT / "models" / "blajer2013_subject.toml"), "--out", str(out)]) == 0
-    assert out.read_text() == (ROOT / "models" / "blajer2013_subject.urdf").read_text()
+    assert out.read_text(encoding="utf-8") == (ROOT / "models" / "blajer2013_subject.urdf").read_text(encoding="utf-8")
 
 
 @pytest.mark.parametrize(
@@ -65,10 +65,10 @@ def test_phase_script_runs_and_checks_its_residual(tmp_path):
     run = subprocess.run([sys.executable, str(ROOT / "scripts" / "phase2_step.py"), "--out", str(tmp_path)],
                          capture_output=True, text=True, timeout=600)
     assert run.returncode == 0, run.stderr[-2000:]
-    summary = json.loads((tmp_path / "step" / "summary.json").read_text())
+    summary = json.loads((tmp_path / "step" / "summary.json").read_text(encoding="utf-8"))
     assert 2.5 <= summary["peak_vertical_bw"] <= 8.0
     assert (tmp_path / "step" / "panels.png").stat().st_size > 10_000
-    assert (tmp_path / "results.csv").read_text().startswith("# SYNTHETIC")
+    assert (tmp_path / "results.csv").read_text(encoding="utf-8").startswith("# SYNTHETIC")
 
 
 def test_bench_quick_runs():
@@ -85,13 +85,13 @@ def test_analyze_a_drop_jump(tmp_path, capsys):
     argv = ["analyze", str(DATA / "DJ1.trc"), "--mapping", str(ROOT / "models" / "mappings" / "opencap_subject4.toml"),
             "--forces", str(DATA / "DJ1_grf.mot"), "--mass", "60.03", "--height", "1.68", "--out", str(tmp_path)]
     assert main(argv) == 0
-    text = (tmp_path / "summary.txt").read_text()
+    text = (tmp_path / "summary.txt").read_text(encoding="utf-8")
     assert "estimated base points (flagged): head_top" in text and "'double':" in text
     import csv
 
-    status = [row["status"] for row in csv.DictReader((tmp_path / "results.csv").open())]
+    status = [row["status"] for row in csv.DictReader((tmp_path / "results.csv").open(encoding="utf-8"))]
     assert "double: measured forces, left leg" in status  # muscles in double support, statuses not truncated
-    header = (tmp_path / "results.csv").read_text().splitlines()[0].split(",")
+    header = (tmp_path / "results.csv").read_text(encoding="utf-8").splitlines()[0].split(",")
     for column in ("time", "support", "ground_reaction_x", "ground_reaction_y", "ground_reaction_moment",
                    "right_knee_torque", "m2_force", "support_knee_x_reaction"):
         assert column in header

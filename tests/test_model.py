@@ -18,7 +18,7 @@ URDF = MODELS_DIR / "blajer2013_subject.urdf"
 
 
 def test_committed_urdf_is_what_the_generator_writes():
-    assert URDF.read_text() == urdf_text(read_anthropometry(TOML))
+    assert URDF.read_text(encoding="utf-8") == urdf_text(read_anthropometry(TOML))
 
 
 def test_paper_subject_mass_and_height(model):
@@ -60,10 +60,10 @@ def test_model_names_and_order(model):
 
 
 def _edit(tmp_path, old, new, count=1):
-    text = URDF.read_text()
+    text = URDF.read_text(encoding="utf-8")
     assert old in text, old
     path = tmp_path / "edited.urdf"
-    path.write_text(text.replace(old, new, count if "contact" not in old else -1))
+    path.write_text(text.replace(old, new, count if "contact" not in old else -1), encoding="utf-8")
     return path
 
 
@@ -98,7 +98,7 @@ def test_nonconforming_urdf_is_refused(tmp_path, old, new, message):
 
 def test_unreadable_and_missing_files(tmp_path):
     bad = tmp_path / "bad.urdf"
-    bad.write_text("<robot name='x'><link name='head'></robot")
+    bad.write_text("<robot name='x'><link name='head'></robot", encoding="utf-8")
     with pytest.raises(jumper.JumperError, match="unreadable URDF"):
         jumper.load_model(bad)
     with pytest.raises(jumper.JumperError, match="not found"):

@@ -35,12 +35,12 @@ def test_c3d_and_trc_of_the_sprint_agree():
 
 def _write(tmp_path, name, text):
     path = tmp_path / name
-    path.write_text(text)
+    path.write_text(text, encoding="utf-8")
     return path
 
 
 def test_truncated_and_foreign_files_are_refused(tmp_path):
-    lines = (DJ / "DJ1.trc").read_text().splitlines()
+    lines = (DJ / "DJ1.trc").read_text(encoding="utf-8").splitlines()
     bad = lines[:8] + [lines[8][: len(lines[8]) // 2]]
     with pytest.raises(jumper.JumperError, match=r"line 9 has \d+ fields, expected 155 \(truncated file\?\)"):
         read_trc(_write(tmp_path, "cut.trc", "\n".join(bad)))
@@ -69,7 +69,7 @@ def test_gaps_short_filled_long_refused():
 def test_mapping_errors_name_point_and_marker(tmp_path, model):
     from jumper.recordings.mapping import apply_mapping
 
-    text = (MAPPINGS_DIR / "opencap_subject4.toml").read_text()
+    text = (MAPPINGS_DIR / "opencap_subject4.toml").read_text(encoding="utf-8")
     with pytest.raises(jumper.JumperError, match="no rule for base points right_knee"):
         read_mapping(_write(tmp_path, "m.toml", text.replace('right_knee = { marker = "r_knee" }', "")))
     mapping = read_mapping(_write(tmp_path, "m2.toml", text.replace('"r_knee"', '"R_KNEE_LAT"')))

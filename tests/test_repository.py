@@ -18,11 +18,11 @@ def test_ruff_is_clean():
 
 
 def test_readme_quick_start_has_two_commands_and_ci_runs_the_test_one():
-    readme = (ROOT / "README.md").read_text()
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
     block = readme.split("## Quick start", 1)[1].split("```bash", 1)[1].split("```", 1)[0]
     commands = [line.split("#")[0].strip() for line in block.strip().splitlines()]
     assert len(commands) == 2
-    ci = (ROOT / ".ci" / "run").read_text()
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
     test_cmd = commands[1].replace("python -m", "python3 -m").replace("pip install", "python3 -m pip install -q")
     assert test_cmd.replace('"', "") in ci.replace('"', ""), (test_cmd, ci)
     assert "jumper triple-jump" in commands[0]
@@ -66,7 +66,7 @@ def test_import_does_no_work():
 
 def test_meshcat_only_in_the_viewer():
     for path in (ROOT / "jumper").rglob("*.py"):
-        tree = ast.parse(path.read_text())
+        tree = ast.parse(path.read_text(encoding="utf-8"))
         names = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
         names |= {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
         if "meshcat" in names:
@@ -75,7 +75,7 @@ def test_meshcat_only_in_the_viewer():
 
 def test_modules_stay_readable():
     for path in (ROOT / "jumper").rglob("*.py"):
-        assert len(path.read_text().splitlines()) <= 420, path
+        assert len(path.read_text(encoding="utf-8").splitlines()) <= 420, path
 
 
 def test_mypy_is_clean():

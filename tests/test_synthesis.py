@@ -91,7 +91,7 @@ def test_analysis_recovers_ground_truth(model, data, solution):
 
 def test_everything_is_labelled_synthetic(model, solution, tmp_path):
     path = solution.to_csv(tmp_path / "r.csv")
-    assert path.read_text().startswith("# SYNTHETIC")
+    assert path.read_text(encoding="utf-8").startswith("# SYNTHETIC")
 
 
 def test_infeasible_muscle_frames_are_flagged_not_dropped(model, data, solution):

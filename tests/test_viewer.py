@@ -28,7 +28,7 @@ def test_static_html_renders_figure_and_arrow(model, solution, tmp_path):
 
     write_playback(model, solution, tmp_path / "playback.npz")
     page = write_html(tmp_path, tmp_path / "view.html", play=False)
-    assert "SYNTHETIC" in page.read_text()[:2_000_000]
+    assert "SYNTHETIC" in page.read_text(encoding="utf-8")[:2_000_000]
     shot = tmp_path / "shot.png"
     cmd = [CHROMIUM or "chromium", "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
            "--disable-component-update", "--disable-sync", "--no-first-run", f"--user-data-dir={tmp_path / 'profile'}",

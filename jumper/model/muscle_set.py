@@ -153,7 +153,7 @@ def write_scaled_muscle_file(reference: Path, ratios: dict[str, float], out: Pat
     Attachments (xi, eta) are scaled per segment role by ``ratios`` (new / reference segment length: pelvis,
     thigh, shank, foot), wrap radii and centres by the ratio of the segment carrying them. Every value says so.
     """
-    raw = tomllib.loads(Path(reference).read_text())
+    raw = tomllib.loads(Path(reference).read_text(encoding="utf-8"))
     lines = [f"# Scaled by jumper from {Path(reference).name} (segment-length ratios {ratios}).",
              f'stress_min_MPa = {{ value = {_number(raw, "stress_min_MPa", str(reference))}, source = "as reference" }}',
              f'stress_max_MPa = {{ value = {_number(raw, "stress_max_MPa", str(reference))}, source = "as reference" }}']
@@ -172,5 +172,5 @@ def write_scaled_muscle_file(reference: Path, ratios: dict[str, float], out: Pat
                          f'center_xi_mm = {float(w["center_xi_mm"]) * r:.3f}, radius_mm = {float(w["radius_mm"]) * r:.3f}, '
                          f'side = "{w["side"]}", source = "reference scaled by {r:.4f}" }}')
     out = Path(out)
-    out.write_text("\n".join(lines) + "\n")
+    out.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return out

@@ -83,5 +83,5 @@ def urdf_text(anthropometry: Anthropometry) -> str:
 def write_urdf(anthropometry: Anthropometry, path: str | Path) -> Path:
     """Write the URDF of ``anthropometry`` to ``path`` and return the path."""
     path = Path(path)
-    path.write_text(urdf_text(anthropometry))
+    path.write_text(urdf_text(anthropometry), encoding="utf-8")
     return path

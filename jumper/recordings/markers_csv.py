@@ -18,7 +18,7 @@ def write_markers_csv(path, t, points: dict, support=None, comment: str | None =
     """Write base points {name: (N, 2)} [m] at times t (N,) [s], with an optional support column."""
     path = Path(path)
     names = list(points)
-    with path.open("w", newline="") as fh:
+    with path.open("w", newline="", encoding="utf-8") as fh:
         if comment:
             fh.write(f"# {comment}\n")
         w = csv.writer(fh)
@@ -36,7 +36,7 @@ def read_markers_csv(path) -> tuple[np.ndarray, dict, np.ndarray | None, str]:
     """Read a base-point CSV: (t (N,), points {name: (N, 2)}, support (N,) or None, comment)."""
     path = Path(path)
     try:
-        lines = path.read_text().splitlines()
+        lines = path.read_text(encoding="utf-8").splitlines()
     except OSError as exc:
         raise JumperError(f"{path}: cannot read ({exc.strerror})") from None
     comment = ""

@@ -68,7 +68,7 @@ def read_trc(path) -> MarkerData:
     """OpenSim/OrthoTrak ``.trc``: header lines 1-5, then Frame#, Time and X, Y, Z per marker."""
     path = Path(path)
     try:
-        lines = path.read_text().splitlines()
+        lines = path.read_text(encoding="utf-8").splitlines()
     except OSError as exc:
         raise JumperError(f"{path}: cannot read ({exc.strerror})") from None
     if len(lines) < 6 or not lines[0].startswith("PathFileType"):
@@ -109,7 +109,7 @@ def read_mot(path) -> tuple[np.ndarray, dict]:
     """OpenSim ``.mot`` / ``.sto`` table: (time (N,), {column: (N,)}) as in the file (N, m, N m)."""
     path = Path(path)
     try:
-        lines = path.read_text().splitlines()
+        lines = path.read_text(encoding="utf-8").splitlines()
     except OSError as exc:
         raise JumperError(f"{path}: cannot read ({exc.strerror})") from None
     try:

@@ -107,7 +107,7 @@ def write_phase(sol, data, name, out_dir: Path):
     phase_panels(part, out_dir / "panels.png", f"phase {PHASES[name][2]} ({name})",
                  truth=data["truth_ground_reaction"][mask], synthetic=True)
     summary = summarize(sol, data, name)
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
     return summary
 
 
@@ -144,7 +144,7 @@ def run(out_dir, phases=("hop", "step", "jump"), rate=100.0, noise_mm=0.0, seed=
     sol.to_csv(out / "results.csv")
     summaries = [write_phase(sol, data, name, out / name) for name in phases]
     write_playback(model, sol, out / "playback.npz")
-    (out / "summary.md").write_text(summary_table(summaries))
+    (out / "summary.md").write_text(summary_table(summaries), encoding="utf-8")
     return summaries, sol, data
 
 

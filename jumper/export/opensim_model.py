@@ -1,0 +1,96 @@
+"""Build a jumper model in OpenSim 4.6 (Python API): planar root, pin joints, same segments and signs.
+
+The root is a ``PlanarJoint`` ground -> head (coordinates rz, tx, ty: theta_1, x_T, y_T); every hinge is a
+``PinJoint`` about Z whose parent frame sits at the hinge location in the parent's link frame and whose child frame
+is the child's link origin. Coordinates are looked up by name (``<hinge>_angle``, ``root_rz``, ``root_tx``,
+``root_ty``), never by position.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def build_opensim_model(model):
+    """Return an ``opensim.Model`` equivalent to ``model`` (not finalized-to-file; call ``initSystem``)."""
+    import opensim as osim
+
+    om = osim.Model()
+    om.setName("jumper")
+    om.setGravity(osim.Vec3(0, -9.81, 0))
+    bodies = []
+    for i, name in enumerate(model.segment_names):
+        J = float(model.inertias[i])
+        body = osim.Body(name, float(model.masses[i]), osim.Vec3(float(model.com_xy[i, 0]), float(model.com_xy[i, 1]), 0),
+                         osim.Inertia(J, J, J))
+        om.addBody(body)
+        bodies.append(body)
+    zero = osim.Vec3(0, 0, 0)
+    root = osim.PlanarJoint("root", om.getGround(), zero, zero, bodies[0], zero, zero)
+    for k, suffix in enumerate(("rz", "tx", "ty")):
+        root.upd_coordinates(k).setName(f"root_{suffix}")
+    om.addJoint(root)
+    for i in range(1, len(bodies)):
+        jname = model.joint_names[i - 1]
+        x, y = (float(c) for c in model.joint_xy[i])
+        joint = osim.PinJoint(jname, bodies[model.parent[i]], osim.Vec3(x, y, 0), zero, bodies[i], zero, zero)
+        joint.upd_coordinates(0).setName(f"{jname}_angle")
+        joint.upd_coordinates(0).setRangeMin(-2 * np.pi)
+        joint.upd_coordinates(0).setRangeMax(2 * np.pi)
+        om.addJoint(joint)
+    return om
+
+
+def coordinate_names(model) -> list[str]:
+    """Our generalized coordinates, paper order (x_T, y_T, theta_1, hinges), as OpenSim coordinate names."""
+    return ["root_tx", "root_ty", "root_rz"] + [f"{j}_angle" for j in model.joint_names]
+
+
+class OpenSimID:
+    """OpenSim's ``InverseDynamicsSolver`` on the exported model, fed and read in our paper order."""
+
+    def __init__(self, model):
+        import opensim as osim
+
+        self.osim = osim
+        self.model = model
+        self.om = build_opensim_model(model)
+        self.state = self.om.initSystem()
+        self.solver = osim.InverseDynamicsSolver(self.om)
+        coords = self.om.getCoordinateSet()
+        self.index = {coords.get(k).getName(): k for k in range(coords.getSize())}
+        # the multibody order of q/u (and of the solver's output) follows the mobilized bodies
+        self.mobility = []
+        for name in coordinate_names(model):
+            c = coords.get(name)
+            self.mobility.append((c, c.getBodyIndex() if hasattr(c, "getBodyIndex") else None))
+
+    def generalized_forces(self, q, v, a) -> np.ndarray:
+        """Generalized forces (16,) in paper order for q, v, a (16,) in paper order (hinges about +Z)."""
+        osim = self.osim
+        coords = self.om.getCoordinateSet()
+        names = coordinate_names(self.model)
+        for k, name in enumerate(names):
+            coords.get(name).setValue(self.state, float(q[k]), False)
+        self.om.assemble(self.state)
+        for k, name in enumerate(names):
+            coords.get(name).setSpeedValue(self.state, float(v[k]))
+        self.om.realizeVelocity(self.state)
+        # udot in the system's mobility order: find each coordinate's slot through a unit speed probe
+        if not hasattr(self, "_slot"):
+            self._slot = []
+            u0 = self.state.getU()
+            for name in names:
+                base = [u0.get(i) for i in range(u0.size())]
+                c = coords.get(name)
+                old = c.getSpeedValue(self.state)
+                c.setSpeedValue(self.state, old + 1.0)
+                u1 = self.state.getU()
+                diff = [abs(u1.get(i) - base[i]) for i in range(u1.size())]
+                self._slot.append(int(np.argmax(diff)))
+                c.setSpeedValue(self.state, old)
+        udot = osim.Vector(len(names), 0.0)
+        for k, slot in enumerate(self._slot):
+            udot.set(slot, float(a[k]))
+        tau = self.solver.solve(self.state, udot)
+        return np.array([tau.get(slot) for slot in self._slot])
