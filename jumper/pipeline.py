@@ -14,6 +14,8 @@ from jumper.model.names import LEG_JOINTS, SUPPORTS
 from jumper.results import InverseDynamicsSolution
 
 FORMULATIONS = ("projected", "full")
+CHUNK = 50_000
+"""Frames processed at once: longer inputs are cut into chunks so that working memory stays bounded."""
 
 
 def support_codes(support, n: int) -> np.ndarray:
@@ -74,6 +76,9 @@ def inverse_dynamics(model, p, p_ddot, support, *, formulation="projected", musc
         raise JumperError(f"wrapping must be 'always' or 'conditional', got {wrapping!r}")
     n = p.shape[0]
     codes = support_codes(support, n)
+    if n > CHUNK:
+        return _chunked(model, p, p_ddot, codes, time, formulation=formulation, muscles=muscles, criterion=criterion,
+                        wrapping=wrapping, reserve_weight=reserve_weight, synthetic=synthetic)
     det = determinate.projected(model, p, p_ddot, codes) if formulation == "projected" else \
         determinate.full(model, p, p_ddot, codes)
 
@@ -135,3 +140,25 @@ def inverse_dynamics(model, p, p_ddot, support, *, formulation="projected", musc
         synthetic=synthetic,
         extra={"joint_positions": det.joint_positions, "theta": det.theta, "Q": det.Q},
     )
+
+
+def _chunked(model, p, p_ddot, codes, time, **options) -> InverseDynamicsSolution:
+    """Run :func:`inverse_dynamics` chunk by chunk (every frame is independent) and join the results."""
+    from dataclasses import fields
+
+    labels = np.array(SUPPORTS, dtype=object)[codes]
+    parts = []
+    for start in range(0, len(p), CHUNK):
+        stop = min(start + CHUNK, len(p))
+        parts.append(inverse_dynamics(model, p[start:stop], p_ddot[start:stop], list(labels[start:stop]),
+                                      time=None if time is None else np.asarray(time)[start:stop], **options))
+    joined = {}
+    for f in fields(InverseDynamicsSolution):
+        values = [getattr(part, f.name) for part in parts]
+        if isinstance(values[0], np.ndarray):
+            joined[f.name] = np.concatenate(values)
+        elif f.name == "extra":
+            joined[f.name] = {k: np.concatenate([v[k] for v in values]) for k in values[0]}
+        else:
+            joined[f.name] = values[0]
+    return InverseDynamicsSolution(**joined)

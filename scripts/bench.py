@@ -48,6 +48,7 @@ def main(argv=None):
     parser.add_argument("--quick", action="store_true", help="fewer frames and repetitions (CI smoke run)")
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--markdown", help="write the results table to this file")
+    parser.add_argument("--million", action="store_true", help="also 10^6 frames (chunked), time and peak memory")
     args = parser.parse_args(argv)
 
     import pinocchio as pin
@@ -175,6 +176,19 @@ def main(argv=None):
                   f"{peers['opensim_us'] / (ours * 1e6):.0f}x |"]
     except ImportError:
         lines += ["", "(peers not installed: pip install -e .[peers] for the biorbd / OpenSim rows)"]
+    if args.million:
+        n = 1_000_000
+        q, v, a, p, p_ddot = motion(model, n, seed=3)
+        del q, v, a
+        tracemalloc.start()
+        t0 = time.perf_counter()
+        sol = jumper.inverse_dynamics(model, p, p_ddot, "right", muscles=False)
+        elapsed = time.perf_counter() - t0
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        lines += ["", f"10^6 frames, determinate (chunks of 50 000): {elapsed:.1f} s, peak traced memory "
+                      f"{peak / 1e9:.2f} GB (inputs p, p_ddot: {2 * p.nbytes / 1e9:.2f} GB; results included)."]
+        del sol
     text = "\n".join(lines)
     print(text)
     if args.markdown:

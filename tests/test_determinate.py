@@ -209,3 +209,20 @@ def test_single_frame_input(model):
     p = p_from_angles(model, standing_angles(model))[0]
     sol = jumper.inverse_dynamics(model, p, np.zeros(42), "left", muscles=False)
     assert sol.ground_reaction.shape == (1, 3) and sol.joint_torques.shape == (1, 13)
+
+
+def test_long_inputs_are_processed_in_chunks(model, monkeypatch):
+    """Cutting the frames into chunks changes nothing (frames are independent); memory stays bounded."""
+    from conftest import gentle_state
+
+    import jumper.pipeline as pipeline
+
+    _, _, _, p, _, p_ddot = gentle_state(model, 7, 40)
+    support = ["right", "flight", "left", "right", "right", "flight", "left"]
+    whole = jumper.inverse_dynamics(model, p, p_ddot, support, time=np.arange(7) * 0.01)
+    monkeypatch.setattr(pipeline, "CHUNK", 3)
+    parts = jumper.inverse_dynamics(model, p, p_ddot, support, time=np.arange(7) * 0.01)
+    for name in ("ground_reaction", "joint_torques", "muscle_forces", "joint_reactions", "residual", "time"):
+        # equal up to round-off: batched BLAS sums in another order when the batch size changes
+        assert np.allclose(getattr(whole, name), getattr(parts, name), rtol=1e-10, atol=1e-8, equal_nan=True), name
+    assert list(parts.status) == list(whole.status) and list(parts.support) == support
