@@ -152,7 +152,7 @@ def _chunked(model, p, p_ddot, codes, time, **options) -> InverseDynamicsSolutio
         stop = min(start + CHUNK, len(p))
         parts.append(inverse_dynamics(model, p[start:stop], p_ddot[start:stop], list(labels[start:stop]),
                                       time=None if time is None else np.asarray(time)[start:stop], **options))
-    joined = {}
+    joined: dict = {}
     for f in fields(InverseDynamicsSolution):
         values = [getattr(part, f.name) for part in parts]
         if isinstance(values[0], np.ndarray):
