@@ -143,22 +143,28 @@ def inverse_dynamics(model, p, p_ddot, support, *, formulation="projected", musc
 
 
 def _chunked(model, p, p_ddot, codes, time, **options) -> InverseDynamicsSolution:
-    """Run :func:`inverse_dynamics` chunk by chunk (every frame is independent) and join the results."""
+    """Run :func:`inverse_dynamics` chunk by chunk (every frame is independent) into preallocated results."""
     from dataclasses import fields
 
     labels = np.array(SUPPORTS, dtype=object)[codes]
-    parts = []
-    for start in range(0, len(p), CHUNK):
-        stop = min(start + CHUNK, len(p))
-        parts.append(inverse_dynamics(model, p[start:stop], p_ddot[start:stop], list(labels[start:stop]),
-                                      time=None if time is None else np.asarray(time)[start:stop], **options))
+    n = len(p)
     joined: dict = {}
-    for f in fields(InverseDynamicsSolution):
-        values = [getattr(part, f.name) for part in parts]
-        if isinstance(values[0], np.ndarray):
-            joined[f.name] = np.concatenate(values)
-        elif f.name == "extra":
-            joined[f.name] = {k: np.concatenate([v[k] for v in values]) for k in values[0]}
-        else:
-            joined[f.name] = values[0]
+    for start in range(0, n, CHUNK):
+        stop = min(start + CHUNK, n)
+        part = inverse_dynamics(model, p[start:stop], p_ddot[start:stop], list(labels[start:stop]),
+                                time=None if time is None else np.asarray(time)[start:stop], **options)
+        for f in fields(InverseDynamicsSolution):
+            value = getattr(part, f.name)
+            if isinstance(value, np.ndarray):
+                if start == 0:
+                    joined[f.name] = np.empty((n, *value.shape[1:]), dtype=value.dtype)
+                joined[f.name][start:stop] = value
+            elif f.name == "extra":
+                for key, arr in value.items():
+                    if start == 0:
+                        joined.setdefault("extra", {})[key] = np.empty((n, *arr.shape[1:]), dtype=arr.dtype)
+                    joined["extra"][key][start:stop] = arr
+            elif start == 0:
+                joined[f.name] = value
+        del part
     return InverseDynamicsSolution(**joined)

@@ -182,13 +182,13 @@ def main(argv=None):
         del q, v, a
         tracemalloc.start()
         t0 = time.perf_counter()
-        sol = jumper.inverse_dynamics(model, p, p_ddot, "right", muscles=False)
+        big = jumper.inverse_dynamics(model, p, p_ddot, "right", muscles=False)
         elapsed = time.perf_counter() - t0
         peak = tracemalloc.get_traced_memory()[1]
         tracemalloc.stop()
         lines += ["", f"10^6 frames, determinate (chunks of 50 000): {elapsed:.1f} s, peak traced memory "
                       f"{peak / 1e9:.2f} GB (inputs p, p_ddot: {2 * p.nbytes / 1e9:.2f} GB; results included)."]
-        del sol
+        del big
     text = "\n".join(lines)
     print(text)
     if args.markdown:
