@@ -42,15 +42,17 @@ class TrialValidation:
 
 def load_trial(model, markers_path, forces_path, mapping_path):
     """Markers -> base points (with gap filling) and plates -> support, per marker frame."""
-    from jumper.recordings.mapping import apply_mapping, read_mapping
+    from jumper.recordings.mapping import apply_mapping, read_mapping, used_markers
     from jumper.recordings.plates import assign_feet, plates_from_mot, resample
     from jumper.recordings.readers import read_markers, read_mot
 
     data = read_markers(markers_path)
-    data.fill_gaps()
     mapping = read_mapping(mapping_path)
-    points, estimated = apply_mapping(model, mapping, data.sagittal(mapping["axes"]))
-    lateral, _ = apply_mapping(model, mapping, data.lateral(mapping["axes"]))
+    data.keep(used_markers(mapping))
+    data.fill_gaps()
+    lateral_markers = data.lateral(mapping["axes"])
+    points, estimated = apply_mapping(model, mapping, data.sagittal(mapping["axes"]), lateral_markers)
+    lateral, _ = apply_mapping(model, mapping, lateral_markers, lateral_markers)
     t, cols = read_mot(forces_path)
     plates = resample(plates_from_mot(t, cols, mapping["axes"], str(forces_path)), t, data.time)
     support, owners = assign_feet(plates, points, lateral=lateral)

@@ -75,6 +75,26 @@ def main(argv=None):
         lines.append(f"| {v.name} | {v.cutoff:g} | {v.n_frames} | {v.rmse_vertical:.3f} | {v.rmse_horizontal:.3f} | "
                      f"{v.peak_error_vertical:.2f} | {v.correlation_vertical:.3f} | {v.flight_residual:.3f} "
                      f"({v.flight_frames}) | {v.implied_mass:.1f} |")
+    sprint = []
+    if not args.quick:
+        sprint_dir = Path(args.data) / "dorn2012-sprint"
+        # body mass: impulse-momentum over the steps gives 73-77 kg (data README); height not given: 1.80 m assumed
+        runner = jumper.load_model(write_urdf(scale_model(75.0, 1.80, "male"), out / "validation" / "dorn.urdf"))
+        for cutoff in (10.0, 15.0, 20.0):
+            sprint.append(validate_trial(runner, sprint_dir / "JA1Gait35.trc", sprint_dir / "JA1Gait35_grf.mot",
+                                         MAPPINGS_DIR / "dorn2012_sprint.toml", cutoff, "sprint JA1Gait35"))
+        v = sprint[0]
+        fig, ax = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+        for k, label in ((1, "vertical"), (0, "horizontal")):
+            ax[1 - k].plot(v.time, v.measured[:, k], "k", label=f"{label}, plates")
+            ax[1 - k].plot(v.time, v.computed[:, k], "C1", label=f"{label}, computed (10 Hz)")
+            ax[1 - k].set_ylabel("force / BW")
+            ax[1 - k].legend(fontsize=8)
+        ax[1].set_xlabel("time [s]")
+        fig.suptitle("Sprint JA1Gait35: single-leg contacts, determinate ground reaction vs plates")
+        fig.tight_layout()
+        fig.savefig(out / "validation" / "sprint.png", dpi=80)
+        plt.close(fig)
     at10 = [v for v in rows if v.cutoff == 10.0]
     mean = {k: float(np.nanmean([getattr(v, k) for v in at10])) for k in ("rmse_vertical", "rmse_horizontal",
                                                                         "flight_residual")}
@@ -90,6 +110,27 @@ def main(argv=None):
         "filter (peak errors), which the paper notes as well (Sect. 4.4).",
         "",
         "DJ3 has no measured flight inside the analyzed window: its second landing falls in the last 0.1 s.",
+        "",
+        "## Sprint (single-leg contacts: the paper's own check, Sect. 4.3)",
+        "",
+        "`../shared/data/dorn2012-sprint` (250 Hz, four single-leg contacts of 0.12 s with flights between), model",
+        "`jumper model scale --mass 75 --height 1.80 --sex male` (mass from impulse-momentum, data README; height",
+        "assumed), mapping `models/mappings/dorn2012_sprint.toml` (hip centres by Bell et al. 1990 from the pelvis",
+        "markers; head, spine and hands estimated). In single support the determinate ground reaction is the whole-body",
+        "balance, so this compares lambda_r itself with the plates.",
+        "",
+        "| cut-off [Hz] | RMSE vertical [BW] | RMSE horizontal [BW] | peak error vertical [BW] | r vertical |"
+        " mean flight residual [BW] (frames) | implied mass [kg] |",
+        "|---:|---:|---:|---:|---:|---:|---:|",
+    ] + [f"| {v.cutoff:g} | {v.rmse_vertical:.3f} | {v.rmse_horizontal:.3f} | {v.peak_error_vertical:.2f} | "
+         f"{v.correlation_vertical:.3f} | {v.flight_residual:.3f} ({v.flight_frames}) | {v.implied_mass:.1f} |"
+         for v in sprint] + [
+        "",
+        "The flight residual is large because 0.12-s contacts with 3-BW peaks, smoothed at 10-20 Hz, leak force into",
+        "the 0.10-s flights between them (the 'calculated contact begins before and ends after the actual contact' of",
+        "the paper's Sect. 4.3); the impact peaks are smoothed away for the same reason.",
+        "",
+        "![sprint](validation/sprint.png)",
         "",
         "Not yet validated here: the sprint (dorn2012, needs a hip-joint-centre estimate from pelvis markers), the",
         "treadmill run (hamner2010, needs knee and ankle centres from the static trial) and the ISB exact 2-D case",

@@ -115,3 +115,24 @@ def test_validation_subset_on_a_drop_jump():
     assert v.rmse_vertical < 0.2 and v.correlation_vertical > 0.9
     assert v.flight_residual < 0.2
     assert v.implied_mass == pytest.approx(60.03, rel=0.05)  # the static trial's mass (data README)
+
+
+def test_sprint_single_leg_contacts_match_the_plates(tmp_path):
+    """The paper's own check on the sprint (docs/validation.md): lambda_r in single support against the plates.
+
+    Measured at 10 Hz: vertical RMSE 0.284 BW, r = 0.975, implied mass 75.8 kg (the data README: 73-77 kg).
+    """
+    from jumper.model.deleva import scale_model
+    from jumper.model.urdf_writer import write_urdf
+    from jumper.validation import load_trial, validate_trial
+
+    runner = jumper.load_model(write_urdf(scale_model(75.0, 1.80, "male"), tmp_path / "dorn.urdf"))
+    trc, mot = SPRINT / "JA1Gait35.trc", SPRINT / "JA1Gait35_grf.mot"
+    mapping = MAPPINGS_DIR / "dorn2012_sprint.toml"
+    data, _, estimated, _, support, _ = load_trial(runner, trc, mot, mapping)
+    assert {"right_hip", "left_hip"} <= set(estimated)  # Bell et al. (1990) from the pelvis markers
+    assert "cut frames 318-321: mapped markers missing there" in data.notes  # RP5MT ends early in the export
+    assert (support == "right").sum() > 50 and (support == "left").sum() > 50 and not (support == "double").any()
+    v = validate_trial(runner, trc, mot, mapping)
+    assert v.correlation_vertical > 0.95 and v.rmse_vertical < 0.35
+    assert 73.0 <= v.implied_mass <= 78.0

@@ -18,7 +18,10 @@ Estimates (always flagged in the output):
   distal point (a hand tip from the elbow through the wrist);
 * ``trunk``: the thorax and lumbar joints on the line from the neck to the hip midpoint, at the model's fractions
   of that distance;
-* ``head_top``: the neck plus the model's head length along the hip-midpoint-to-neck direction.
+* ``head_top``: the neck plus the model's head length along the hip-midpoint-to-neck direction;
+* ``bell_hip``: a hip joint centre from the pelvis markers (Bell, Pedersen & Brand 1990): from the mid-point of the
+  two ASIS markers, 19 % of the inter-ASIS distance backwards and 30 % downwards in the pelvis' sagittal axes
+  (forward: sacrum to ASIS mid-point). Needs the lateral coordinates for the inter-ASIS distance.
 """
 
 from __future__ import annotations
@@ -48,9 +51,23 @@ def read_mapping(path) -> dict:
             raise JumperError(f"{path}: unknown base point {name!r}")
         if not isinstance(spec, dict) or not ({"marker", "midpoint", "estimate"} & set(spec)):
             raise JumperError(f"{path}: point {name!r} needs marker, midpoint or estimate")
-        if spec.get("estimate") not in (None, "extend", "trunk", "head_top"):
+        if spec.get("estimate") not in (None, "extend", "trunk", "head_top", "bell_hip"):
             raise JumperError(f"{path}: point {name!r}: unknown estimate {spec['estimate']!r}")
     return {"path": path, "axes": (axes.get("forward", "X"), axes.get("up", "Y")), "points": points}
+
+
+def used_markers(mapping: dict) -> set[str]:
+    """Marker labels a mapping reads."""
+    used = set()
+    for spec in mapping["points"].values():
+        if "marker" in spec:
+            used.add(spec["marker"])
+        for key in ("midpoint", "through"):
+            used.update(spec.get(key, ()))
+        for key in ("asis", "other_asis", "sacrum"):
+            if key in spec:
+                used.add(spec[key])
+    return used
 
 
 def _marker(markers, label, where):
@@ -59,7 +76,18 @@ def _marker(markers, label, where):
     return markers[label]
 
 
-def apply_mapping(model, mapping: dict, markers2d: dict) -> tuple[dict, list[str]]:
+def _bell_hip(markers2d, lateral, spec, where):
+    if lateral is None:
+        raise JumperError(f"{where}: the bell_hip estimate needs the markers' lateral coordinates")
+    a, b, s = (_marker(markers2d, spec[k], where) for k in ("asis", "other_asis", "sacrum"))
+    width = np.abs(_marker(lateral, spec["asis"], where)[:, 0] - _marker(lateral, spec["other_asis"], where)[:, 0])
+    mid = 0.5 * (a + b)
+    forward = (mid - s) / np.linalg.norm(mid - s, axis=1, keepdims=True)
+    up = np.column_stack((-forward[:, 1], forward[:, 0]))
+    return mid + width[:, None] * (-0.19 * forward - 0.30 * up)
+
+
+def apply_mapping(model, mapping: dict, markers2d: dict, lateral: dict | None = None) -> tuple[dict, list[str]]:
     """Return base points {name: (N, 2)} from sagittal markers and the list of estimated ones (flagged)."""
     where = str(mapping["path"])
     out: dict[str, np.ndarray] = {}
@@ -71,12 +99,17 @@ def apply_mapping(model, mapping: dict, markers2d: dict) -> tuple[dict, list[str
         elif "midpoint" in spec:
             out[name] = np.mean([_marker(markers2d, m, where) for m in spec["midpoint"]], axis=0)
     distal = np.linalg.norm(distal_points(model), axis=1)
+    for name, spec in specs.items():
+        if spec.get("estimate") == "bell_hip":
+            out[name] = _bell_hip(markers2d, lateral, spec, where)
     hips = 0.5 * (out.get("right_hip", np.nan) + out.get("left_hip", np.nan))
     for name, spec in specs.items():
         kind = spec.get("estimate")
         if kind is None:
             continue
         estimated.append(name)
+        if kind == "bell_hip":
+            continue
         if kind == "extend":
             start = out[spec["from"]]
             through = np.mean([_marker(markers2d, m, where) for m in spec["through"]], axis=0)

@@ -43,6 +43,23 @@ class MarkerData:
         k = 3 - i - j
         return {name: np.column_stack((v[:, k], np.zeros(len(v)))) for name, v in self.markers.items()}
 
+    def keep(self, labels) -> None:
+        """Keep only ``labels`` and cut leading / trailing frames where any of them is missing (noted)."""
+        missing = [k for k in labels if k not in self.markers]
+        if missing:
+            raise JumperError(f"{self.path}: markers {', '.join(sorted(missing))} are not in the recording")
+        self.markers = {k: self.markers[k] for k in labels}
+        ok = np.all([np.isfinite(v).all(axis=1) for v in self.markers.values()], axis=0)
+        if not ok.any():
+            raise JumperError(f"{self.path}: no frame has all the mapped markers")
+        first, last = int(np.argmax(ok)), len(ok) - int(np.argmax(ok[::-1]))
+        if first > 0:
+            self.notes.append(f"cut frames 0-{first - 1}: mapped markers missing there")
+        if last < len(ok):
+            self.notes.append(f"cut frames {last}-{len(ok) - 1}: mapped markers missing there")
+        self.time = self.time[first:last]
+        self.markers = {k: v[first:last] for k, v in self.markers.items()}
+
     def fill_gaps(self, max_gap: int = 10) -> dict:
         """Fill marker gaps of at most ``max_gap`` frames (cubic); returns {label: filled frame mask}.
 
