@@ -43,8 +43,8 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
 
     Single-support frames get the determinate solution (ground reaction computed, muscles, joint reactions);
     double-support frames get the measured-force mode (torques from the plates, status "double: measured forces");
-    frames without load are flight. Without plates the support schedule would have to come from the feet's
-    kinematics, which is not implemented: the command then refuses (never guesses).
+    frames without load are flight. Without plates the support schedule comes from the feet's kinematics
+    (:mod:`jumper.recordings.contacts`); double support is then indeterminate: flagged, its results NaN.
     """
     from pathlib import Path
 
@@ -60,16 +60,31 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
     if markers_path.suffix.lower() == ".csv":
         t, points, support, comment = read_markers_csv(markers_path)
         synthetic = "SYNTHETIC" in comment
-        if support is None:
-            raise JumperError(f"{markers_path}: no 'support' column and no force plates: the support schedule "
-                              "from the feet's kinematics is not implemented; give --forces")
         estimated, feet = [], None
+    elif forces_path is None:
+        if mapping_path is None:
+            raise JumperError(f"{markers_path}: --mapping is needed for a .trc/.c3d recording")
+        from jumper.recordings.mapping import apply_mapping, read_mapping, used_markers
+        from jumper.recordings.readers import read_markers
+
+        data = read_markers(markers_path)
+        mapping = read_mapping(mapping_path)
+        data.keep(used_markers(mapping))
+        data.fill_gaps()
+        lateral = data.lateral(mapping["axes"])
+        points, estimated = apply_mapping(model, mapping, data.sagittal(mapping["axes"]), lateral)
+        t, support, feet = data.time, None, None
     else:
-        if mapping_path is None or forces_path is None:
-            raise JumperError(f"{markers_path}: --mapping and --forces are needed for a .trc/.c3d recording")
+        if mapping_path is None:
+            raise JumperError(f"{markers_path}: --mapping is needed for a .trc/.c3d recording")
         data, points, estimated, plates, support, owners = load_trial(model, markers_path, forces_path, mapping_path)
         t = data.time
         feet = (plates, owners)
+    kinematic = support is None
+    if kinematic:
+        from jumper.recordings.contacts import support_from_kinematics
+
+        support = support_from_kinematics(t, points)
     p, p_ddot = coordinates_from_points(model, t, points, cutoff)
     single = np.where(np.isin(support, ("right", "left")), support, "flight")
     sol = jumper.inverse_dynamics(model, p, p_ddot, single, time=t, synthetic=synthetic)
@@ -82,11 +97,17 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
         sol.extra["measured_feet"] = wrenches
         if double.any() and model.muscles is not None:
             _double_support_muscles(model, sol, p, p_ddot, double, wrenches)
+    if kinematic:
+        double = support == "double"
+        for name in ("ground_reaction", "joint_torques", "muscle_forces", "joint_reactions", "residual"):
+            getattr(sol, name)[double] = np.nan
+        sol.status[double] = "indeterminate: double support, no plates"
     out = Path(out_dir) if out_dir else Path("out") / markers_path.stem
     out.mkdir(parents=True, exist_ok=True)
     sol.to_csv(out / "results.csv")
     phase_panels(sol, out / "panels.png", markers_path.name, synthetic=synthetic)
     counts = {k: int((support == k).sum()) for k in ("flight", "right", "left", "double")}
+    counts["source"] = "feet kinematics" if kinematic else ("plates" if feet is not None else "file")
     lines = [f"input: {markers_path}", f"frames: {len(t)} at {1 / np.diff(t).mean():.1f} Hz; support: {counts}",
              f"estimated base points (flagged): {', '.join(estimated) or 'none'}",
              f"largest hinge opening (joint-constraint violation): {sol.constraint_violation.max() * 1e3:.1f} mm",

@@ -83,6 +83,16 @@ def main(argv=None):
         for cutoff in (10.0, 15.0, 20.0):
             sprint.append(validate_trial(runner, sprint_dir / "JA1Gait35.trc", sprint_dir / "JA1Gait35_grf.mot",
                                          MAPPINGS_DIR / "dorn2012_sprint.toml", cutoff, "sprint JA1Gait35"))
+        from jumper.recordings.contacts import support_from_kinematics, timing_error
+        from jumper.validation import load_trial
+
+        data_s, points_s, _, _, plates_support, _ = load_trial(runner, sprint_dir / "JA1Gait35.trc",
+                                                               sprint_dir / "JA1Gait35_grf.mot",
+                                                               MAPPINGS_DIR / "dorn2012_sprint.toml")
+        kin = support_from_kinematics(data_s.time, points_s)
+        loaded = np.flatnonzero(plates_support != "flight")
+        window = slice(loaded[0] - 20, loaded[-1] + 20)
+        timing = timing_error(plates_support[window], kin[window], float(np.diff(data_s.time).mean()))
         v = sprint[0]
         fig, ax = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
         for k, label in ((1, "vertical"), (0, "horizontal")):
@@ -131,6 +141,12 @@ def main(argv=None):
         "the paper's Sect. 4.3); the impact peaks are smoothed away for the same reason.",
         "",
         "![sprint](validation/sprint.png)",
+        "",
+        "Contact timing from the feet's kinematics alone (`jumper.recordings.contacts`, ball within 5 cm of its lowest",
+        "height and slower than 1.5 m/s), against the plates, four sprint contacts: onset "
+        + (", ".join(f"{x * 1000:+.0f}" for x in timing["onset"]) if not args.quick else "n/a")
+        + " ms, end " + (", ".join(f"{x * 1000:+.0f}" for x in timing["end"]) if not args.quick else "n/a")
+        + " ms (the toes leave after the ball).",
         "",
         "Not yet validated here: the sprint (dorn2012, needs a hip-joint-centre estimate from pelvis markers), the",
         "treadmill run (hamner2010, needs knee and ankle centres from the static trial) and the ISB exact 2-D case",

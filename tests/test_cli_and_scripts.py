@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import jumper
@@ -97,11 +98,18 @@ def test_analyze_a_drop_jump(tmp_path, capsys):
         assert column in header
 
 
-def test_analyze_refuses_to_guess_the_support(tmp_path, capsys):
-    import numpy as np
+def test_analyze_without_plates_detects_contacts_from_the_feet(tmp_path, model, data):
+    """A base-point CSV without a support column: contacts from the balls' height and speed; double support
+    would be flagged indeterminate (never guessed)."""
+    import csv
 
     from jumper.recordings.markers_csv import write_markers_csv
 
-    path = write_markers_csv(tmp_path / "m.csv", np.arange(5) * 0.01, {"neck": np.zeros((5, 2))})
-    assert main(["analyze", str(path)]) == 2
-    assert "support schedule from the feet's kinematics is not implemented" in capsys.readouterr().err
+    path = write_markers_csv(tmp_path / "m.csv", data["t"], data["points"], comment="SYNTHETIC test")
+    assert main(["analyze", str(path), "--out", str(tmp_path / "out")]) == 0
+    assert "'source': 'feet kinematics'" in (tmp_path / "out" / "summary.txt").read_text(encoding="utf-8")
+    lines = (tmp_path / "out" / "results.csv").read_text(encoding="utf-8").splitlines()
+    rows = list(csv.DictReader(line for line in lines if not line.startswith("#")))
+    detected = np.array([r["support"] for r in rows])
+    agree = np.mean(detected == np.asarray(data["support"]))
+    assert agree > 0.85  # measured 0.9: the ball lands sliding, so onsets come late

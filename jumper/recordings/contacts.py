@@ -1,0 +1,49 @@
+"""Contact phases from the feet's kinematics, for recordings without force plates.
+
+A foot is on the ground in a frame when its point P (the ball) is within ``height`` of the lowest height it reaches
+in the record and moves slower than ``speed`` (smoothed positions). Both feet on the ground is double support,
+which the determinate method cannot split between the feet: it is labelled ``double`` and must not be guessed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from jumper.recordings.filtering import butterworth, first_difference
+
+HEIGHT = 0.05
+"""Largest height of P above its lowest point [m] that counts as contact."""
+SPEED = 1.5
+"""Largest speed of P [m/s] that counts as contact. With HEIGHT, measured on the sprint (dorn2012, 4 contacts):
+onsets 12 ms late and ends 20-24 ms early against the plates (the toes leave after the ball)."""
+
+
+def support_from_kinematics(t, points, height=HEIGHT, speed=SPEED, cutoff=10.0) -> np.ndarray:
+    """Per-frame support ("flight", "right", "left", "double") from the balls' trajectories {name: (N, 2)} [m]."""
+    rate = 1.0 / np.diff(t).mean()
+    on = {}
+    for side in ("right", "left"):
+        ball = butterworth(points[f"{side}_ball"], rate, cutoff)
+        v = np.linalg.norm(first_difference(ball, 1.0 / rate), axis=1)
+        on[side] = (ball[:, 1] <= ball[:, 1].min() + height) & (v <= speed)
+    return np.where(on["right"] & on["left"], "double",
+                    np.where(on["right"], "right", np.where(on["left"], "left", "flight")))
+
+
+def timing_error(reference, estimate, dt) -> dict:
+    """Onset and end differences [s] of matching contact intervals of each foot (estimate minus reference)."""
+    out = {"onset": [], "end": []}
+    for side in ("right", "left"):
+        ref = np.isin(reference, (side, "double"))
+        est = np.isin(estimate, (side, "double"))
+        for start, stop in _intervals(ref):
+            hits = [(a, b) for a, b in _intervals(est) if a < stop and b > start]
+            if hits:
+                out["onset"].append((hits[0][0] - start) * dt)
+                out["end"].append((hits[-1][1] - stop) * dt)
+    return {k: np.array(v) for k, v in out.items()}
+
+
+def _intervals(mask):
+    edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(int), 0]))
+    return list(zip(edges[::2], edges[1::2], strict=True))
