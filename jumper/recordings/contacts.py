@@ -32,7 +32,7 @@ def support_from_kinematics(t, points, height=HEIGHT, speed=SPEED, cutoff=10.0) 
 
 def timing_error(reference, estimate, dt) -> dict:
     """Onset and end differences [s] of matching contact intervals of each foot (estimate minus reference)."""
-    out = {"onset": [], "end": []}
+    out: dict[str, list[float]] = {"onset": [], "end": []}
     for side in ("right", "left"):
         ref = np.isin(reference, (side, "double"))
         est = np.isin(estimate, (side, "double"))
