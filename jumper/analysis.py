@@ -105,6 +105,7 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
     out = Path(out_dir) if out_dir else Path("out") / markers_path.stem
     out.mkdir(parents=True, exist_ok=True)
     sol.to_csv(out / "results.csv")
+    sol.to_sto(out / "results.sto")
     phase_panels(sol, out / "panels.png", markers_path.name, synthetic=synthetic)
     counts = {k: int((support == k).sum()) for k in ("flight", "right", "left", "double")}
     counts["source"] = "feet kinematics" if kinematic else ("plates" if feet is not None else "file")

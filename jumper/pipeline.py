@@ -144,12 +144,15 @@ def inverse_dynamics(model, p, p_ddot, support, *, formulation="projected", musc
 
 def _chunked(model, p, p_ddot, codes, time, **options) -> InverseDynamicsSolution:
     """Run :func:`inverse_dynamics` chunk by chunk (every frame is independent) into preallocated results."""
+    import sys
     from dataclasses import fields
 
     labels = np.array(SUPPORTS, dtype=object)[codes]
     n = len(p)
     joined: dict = {}
     for start in range(0, n, CHUNK):
+        if sys.stderr.isatty():  # a progress line on long inputs, only for a person watching
+            print(f"\rjumper: frames {start}/{n}", end="", file=sys.stderr, flush=True)
         stop = min(start + CHUNK, n)
         part = inverse_dynamics(model, p[start:stop], p_ddot[start:stop], list(labels[start:stop]),
                                 time=None if time is None else np.asarray(time)[start:stop], **options)
@@ -167,4 +170,6 @@ def _chunked(model, p, p_ddot, codes, time, **options) -> InverseDynamicsSolutio
             elif start == 0:
                 joined[f.name] = value
         del part
+    if sys.stderr.isatty():
+        print(f"\rjumper: frames {n}/{n}", file=sys.stderr)
     return InverseDynamicsSolution(**joined)

@@ -124,6 +124,27 @@ class InverseDynamicsSolution:
             cols[f"support_{name}_reaction"] = self.joint_reactions[:, k]
         return cols
 
+    def to_sto(self, path: str | Path) -> Path:
+        """Write ``columns()`` as an OpenSim storage file (.sto, version 1, tab-separated; text columns coded).
+
+        ``support`` is written as 0 flight, 1 right, 2 left and ``status`` as 1 when "ok" or "flight", else 0.
+        """
+        from jumper.model.names import SUPPORTS
+
+        path = Path(path)
+        cols = dict(self.columns())
+        cols["support"] = np.array([SUPPORTS.index(s) for s in self.support], dtype=float)
+        cols["status"] = np.isin(self.status, ("ok", "flight")).astype(float)
+        names = list(cols)
+        with path.open("w", encoding="utf-8") as fh:
+            fh.write(f"{path.stem}\nversion=1\nnRows={self.n_frames}\nnColumns={len(names)}\ninDegrees=no\n")
+            if self.synthetic:
+                fh.write("comment=SYNTHETIC motion (jumper.synthesis), not a measurement\n")
+            fh.write("endheader\n" + "\t".join(names) + "\n")
+            for k in range(self.n_frames):
+                fh.write("\t".join(f"{float(cols[n][k]):.9g}" for n in names) + "\n")
+        return path
+
     def to_csv(self, path: str | Path) -> Path:
         """Write ``columns()`` to a CSV file (SI units; a first comment line says when the input is synthetic)."""
         path = Path(path)

@@ -92,6 +92,10 @@ def test_analyze_a_drop_jump(tmp_path, capsys):
 
     status = [row["status"] for row in csv.DictReader((tmp_path / "results.csv").open(encoding="utf-8"))]
     assert "double: measured forces, left leg" in status  # muscles in double support, statuses not truncated
+    from jumper.recordings.readers import read_mot
+
+    t, sto = read_mot(tmp_path / "results.sto")  # the OpenSim storage copy reads back through our own reader
+    assert len(t) == len(status) and "right_knee_torque" in sto and "support_knee_x_reaction" in sto
     header = (tmp_path / "results.csv").read_text(encoding="utf-8").splitlines()[0].split(",")
     for column in ("time", "support", "ground_reaction_x", "ground_reaction_y", "ground_reaction_moment",
                    "right_knee_torque", "m2_force", "support_knee_x_reaction"):

@@ -142,6 +142,7 @@ def run(out_dir, phases=("hop", "step", "jump"), rate=100.0, noise_mm=0.0, seed=
                       comment=f"SYNTHETIC triple jump (jumper.synthesis), {rate:g} Hz, noise {noise_mm:g} mm")
     sol = analyze_synthetic(model, data, cutoff)
     sol.to_csv(out / "results.csv")
+    sol.to_sto(out / "results.sto")
     summaries = [write_phase(sol, data, name, out / name) for name in phases]
     write_playback(model, sol, out / "playback.npz")
     (out / "summary.md").write_text(summary_table(summaries), encoding="utf-8")
