@@ -41,6 +41,46 @@ def build_opensim_model(model):
     return om
 
 
+def add_muscle_paths(model, om, side: str = "right") -> dict:
+    """Add the muscle set of ``side`` as OpenSim ``PathActuator`` s with ``WrapCylinder`` s (Table 3).
+
+    Each cylinder sits on the segment that carries it, at the joint (plus its shift along xi), axis Z, restricted
+    to the muscle's side by its quadrant (+y anterior, -y posterior in the link frame). Optimal force A sigma_max.
+    OpenSim wraps only while the straight path would cross the cylinder (our ``wrapping="conditional"``) and cannot
+    wrap a path whose end lies inside the cylinder (the gluteus insertion): there it stays straight.
+    """
+    import opensim as osim
+
+    from jumper.model.muscle_set import _ROLE_SEGMENT, ROLES
+
+    ms = model.muscles
+    bodies = {n: om.getBodySet().get(n) for n in model.segment_names}
+
+    def body(role):
+        return bodies[model.segment_names[_ROLE_SEGMENT[side][ROLES.index(role)]]]
+
+    actuators = {}
+    for mu in ms.muscles:
+        pa = osim.PathActuator()
+        pa.setName(f"{side}_{mu.key}")
+        pa.setOptimalForce(float(mu.area * ms.stress_max))
+        for end, att in (("origin", mu.origin), ("insertion", mu.insertion)):
+            pa.addNewPathPoint(f"{side}_{mu.key}_{end}", body(att.role), osim.Vec3(att.xy[0], att.xy[1], 0))
+        if mu.wrap is not None:
+            w = mu.wrap
+            wc = osim.WrapCylinder()
+            wc.setName(f"{side}_{mu.key}_wrap")
+            wc.set_radius(w.radius)
+            wc.set_length(1.0)
+            wc.set_translation(osim.Vec3(w.center_xi, 0, 0))
+            wc.set_quadrant("+y" if w.side == "anterior" else "-y")
+            body(w.role).addWrapObject(wc)
+            pa.updGeometryPath().addPathWrap(wc)
+        om.addForce(pa)
+        actuators[mu.key] = pa
+    return actuators
+
+
 def coordinate_names(model) -> list[str]:
     """Our generalized coordinates, paper order (x_T, y_T, theta_1, hinges), as OpenSim coordinate names."""
     return ["root_tx", "root_ty", "root_rz"] + [f"{j}_angle" for j in model.joint_names]
