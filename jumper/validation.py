@@ -53,8 +53,14 @@ def load_trial(model, markers_path, forces_path, mapping_path):
     lateral_markers = data.lateral(mapping["axes"])
     points, estimated = apply_mapping(model, mapping, data.sagittal(mapping["axes"]), lateral_markers)
     lateral, _ = apply_mapping(model, mapping, lateral_markers, lateral_markers)
-    t, cols = read_mot(forces_path)
-    plates = resample(plates_from_mot(t, cols, mapping["axes"], str(forces_path)), t, data.time)
+    if Path(forces_path).suffix.lower() == ".c3d":
+        from jumper.recordings.readers import read_c3d_plates
+
+        t, raw_plates = read_c3d_plates(forces_path, mapping["axes"])
+    else:
+        t, cols = read_mot(forces_path)
+        raw_plates = plates_from_mot(t, cols, mapping["axes"], str(forces_path))
+    plates = resample(raw_plates, t, data.time)
     support, owners = assign_feet(plates, points, lateral=lateral)
     return data, points, estimated, plates, support, owners
 

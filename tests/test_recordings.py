@@ -136,3 +136,26 @@ def test_sprint_single_leg_contacts_match_the_plates(tmp_path):
     v = validate_trial(runner, trc, mot, mapping)
     assert v.correlation_vertical > 0.95 and v.rmse_vertical < 0.35
     assert 73.0 <= v.implied_mass <= 78.0
+
+
+def test_c3d_force_plates_match_the_readme_and_the_mot():
+    """Raw 1500 Hz plates through ezc3d: the stance peaks the data README lists, and the .mot's resampled forces."""
+    from jumper.recordings.readers import read_c3d_plates
+
+    t, plates = read_c3d_plates(SPRINT / "JA1Gait35.c3d", ("Y", "Z"))
+    peaks = [plates[k]["force"][:, 1].max() for k in (1, 3, 6, 7)]  # plates 2, 4, 7, 8 (1-based)
+    assert np.allclose(peaks, [2446, 2191, 2360, 2162], atol=1.0)  # the README's peak vertical force per stance
+    t_mot, cols = read_mot(SPRINT / "JA1Gait35_grf.mot")
+    assert abs(cols["ground_force_2_vy"].max() - peaks[0]) < 0.02 * peaks[0]  # resampled to 250 Hz in the .mot
+
+
+def test_validation_from_c3d_equals_the_trc_path(tmp_path):
+    """C3D markers + C3D plates (lab axes Y forward, Z up) give the same figures as the TRC + MOT export."""
+    from jumper.model.deleva import scale_model
+    from jumper.model.urdf_writer import write_urdf
+    from jumper.validation import validate_trial
+
+    runner = jumper.load_model(write_urdf(scale_model(75.0, 1.80, "male"), tmp_path / "dorn.urdf"))
+    a = validate_trial(runner, SPRINT / "JA1Gait35.c3d", SPRINT / "JA1Gait35.c3d", MAPPINGS_DIR / "dorn2012_sprint_c3d.toml")
+    b = validate_trial(runner, SPRINT / "JA1Gait35.trc", SPRINT / "JA1Gait35_grf.mot", MAPPINGS_DIR / "dorn2012_sprint.toml")
+    assert abs(a.rmse_vertical - b.rmse_vertical) < 0.02 and abs(a.implied_mass - b.implied_mass) < 0.5

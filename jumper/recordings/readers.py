@@ -176,6 +176,41 @@ def read_c3d(path) -> MarkerData:
     return MarkerData(path, time, markers, rate, notes)
 
 
+def read_c3d_plates(path, axes=("Y", "Z")) -> tuple[np.ndarray, list[dict]]:
+    """Force plates of a C3D file through ``ezc3d`` (corners, origin and calibration applied by ezc3d).
+
+    Returns the analog times (N,) [s] and per plate {"name", "force" (N, 2) [N], "cop" (N, 2) [m], "moment" (N,),
+    "cop_lateral" (N,)} in the (forward, up) lab axes. The plates' free moment is about the vertical axis, so the
+    sagittal moment at the centre of pressure is zero.
+    """
+    import ezc3d
+
+    path = Path(path)
+    if not path.is_file():
+        raise JumperError(f"{path}: file not found")
+    try:
+        c = ezc3d.c3d(str(path), extract_forceplat_data=True)
+    except Exception as exc:  # ezc3d raises bare RuntimeErrors
+        raise JumperError(f"{path}: unreadable C3D ({exc})") from None
+    platforms = c["data"].get("platform", [])
+    if not platforms:
+        raise JumperError(f"{path}: no force platform in the file")
+    i, j = (_AXES[a] for a in axes)
+    k = 3 - i - j
+    rate = float(c["header"]["analogs"]["frame_rate"])
+    first = c["header"]["points"]["first_frame"] / float(c["header"]["points"]["frame_rate"])
+    plates = []
+    for n, p in enumerate(platforms, start=1):
+        scale = _UNITS.get(p["unit_position"].strip(), None)
+        if scale is None:
+            raise JumperError(f"{path}: plate {n}: unknown position unit {p['unit_position']!r}")
+        F, cop = p["force"], np.nan_to_num(p["center_of_pressure"]) * scale
+        plates.append({"name": str(n), "force": np.column_stack((F[i], F[j])), "cop": np.column_stack((cop[i], cop[j])),
+                       "moment": np.zeros(F.shape[1]), "cop_lateral": cop[k]})
+    time = first + np.arange(platforms[0]["force"].shape[1]) / rate
+    return time, plates
+
+
 def read_markers(path) -> MarkerData:
     """Dispatch on the suffix: .trc, .c3d."""
     suffix = Path(path).suffix.lower()
