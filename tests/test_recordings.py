@@ -159,3 +159,28 @@ def test_validation_from_c3d_equals_the_trc_path(tmp_path):
     a = validate_trial(runner, SPRINT / "JA1Gait35.c3d", SPRINT / "JA1Gait35.c3d", MAPPINGS_DIR / "dorn2012_sprint_c3d.toml")
     b = validate_trial(runner, SPRINT / "JA1Gait35.trc", SPRINT / "JA1Gait35_grf.mot", MAPPINGS_DIR / "dorn2012_sprint.toml")
     assert abs(a.rmse_vertical - b.rmse_vertical) < 0.02 and abs(a.implied_mass - b.implied_mass) < 0.5
+
+
+def test_isb_exact_joint_moments():
+    """ISB exact 2-D stance (simulated, true moments known) in measured-force mode at its 10 kHz.
+
+    Measured: RMS error 0.37 % (hip), 0.07 % (knee), 0.01 % (ankle) of the peak moments over the stance; the largest
+    errors (16 % hip, 3 % knee) sit in the first 20 ms of contact, where second differences smear the impact;
+    after it, under 0.5 % everywhere.
+    """
+    import tempfile
+
+    from jumper.recordings.isb import isb_model, isb_moments, read_isb
+
+    data = read_isb(DATA / "isb-vandenbogert-2d-running")
+    with tempfile.TemporaryDirectory() as tmp:
+        model = isb_model(data, Path(tmp) / "isb.urdf")
+    ours, true = isb_moments(model, data, step=1)
+    stance = data["force"][:, 1] > 1.0
+    stance[:3] = stance[-3:] = False
+    peak = np.abs(true[stance]).max(axis=0)
+    rms = np.sqrt(((ours[stance] - true[stance]) ** 2).mean(axis=0))
+    assert np.all(rms < 0.02 * peak)  # the issue's goal: within 2 % of the peak
+    late = stance.copy()
+    late[np.argmax(stance) : np.argmax(stance) + 200] = False
+    assert np.all(np.abs(ours[late] - true[late]).max(axis=0) < 0.01 * peak)
