@@ -16,7 +16,8 @@ from jumper.recordings.filtering import butterworth, second_difference, smoothin
 def coordinates_from_points(model, t, points, cutoff=10.0, smoothing="butterworth"):
     """Smoothed p (N, 42) and p_ddot (N, 42) from base points {name: (N, 2)} sampled at times t [s]."""
     dt = np.diff(t)
-    if np.any(np.abs(dt - dt.mean()) > 1e-6 * dt.mean()):
+    # evenly spaced up to the rounding of the file's time column (1 ms: 60 Hz files store 0.017, 0.033, ...)
+    if np.any(np.abs(dt - dt.mean()) > max(1e-6 * dt.mean(), 1e-3)):
         raise JumperError("samples must be evenly spaced in time (resample first)")
     rate = 1.0 / dt.mean()
     p_raw, _ = base_points_to_p(model, points)

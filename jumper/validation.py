@@ -50,6 +50,13 @@ def load_trial(model, markers_path, forces_path, mapping_path):
     mapping = read_mapping(mapping_path)
     data.keep(used_markers(mapping))
     data.fill_gaps()
+    if mapping.get("static"):
+        from jumper.recordings.mapping import cluster_landmarks
+
+        static = read_markers(Path(markers_path).parent / mapping["static"])
+        for name, xyz in cluster_landmarks(mapping, data.markers, static.markers).items():
+            data.markers[f"{name}@cluster"] = xyz
+        data.notes.append(f"knee/ankle landmarks from the static trial {mapping['static']} through marker clusters")
     lateral_markers = data.lateral(mapping["axes"])
     points, estimated = apply_mapping(model, mapping, data.sagittal(mapping["axes"]), lateral_markers)
     lateral, _ = apply_mapping(model, mapping, lateral_markers, lateral_markers)

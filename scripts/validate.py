@@ -105,6 +105,23 @@ def main(argv=None):
         fig.tight_layout()
         fig.savefig(out / "validation" / "sprint.png", dpi=80)
         plt.close(fig)
+    run_lines = []
+    if not args.quick:
+        run_dir = Path(args.data) / "hamner2010-treadmill-run"
+        runner2 = jumper.load_model(write_urdf(scale_model(65.9, 1.83, "male"), out / "validation" / "hamner.urdf"))
+        run_rows = [validate_trial(runner2, run_dir / "subject02_running.trc", run_dir / "subject02_running_grf.mot",
+                                   MAPPINGS_DIR / "hamner2010_run.toml", c, "treadmill run") for c in (6.0, 10.0)]
+        run_lines = ["", "## Treadmill run (hamner2010, 60 Hz, 10 s, 29 single-leg stances)", "",
+                     "Subject 65.9 kg, 1.83 m (the pipeline's setup); mapping `models/mappings/hamner2010_run.toml`: knee and",
+                     "ankle centres from the static trial through the thigh and shank clusters, hips by Bell et al.",
+                     "(1990), neck between the acromia (all estimates). The belt moves under the stance foot, which the",
+                     "determinate method does not need to be at rest.", "",
+                     "| cut-off [Hz] | RMSE vertical [BW] | RMSE horizontal [BW] | r vertical | mean flight residual [BW]"
+                     " (frames) | implied mass [kg] |", "|---:|---:|---:|---:|---:|---:|"]
+        run_lines += [f"| {v.cutoff:g} | {v.rmse_vertical:.3f} | {v.rmse_horizontal:.3f} | {v.correlation_vertical:.3f} | "
+                      f"{v.flight_residual:.3f} ({v.flight_frames}) | {v.implied_mass:.1f} |" for v in run_rows]
+        run_lines += ["", "The flight residual (0.2 BW) is what 60 Hz markers smoothed at 6-10 Hz leave in 0.1-s flights;",
+                      "the data README's crude marker COM gives 0.18 BW."]
     isb_lines = []
     if not args.quick:
         from jumper.recordings.isb import isb_model, isb_moments, read_isb
@@ -160,7 +177,7 @@ def main(argv=None):
         "the paper's Sect. 4.3); the impact peaks are smoothed away for the same reason.",
         "",
         "![sprint](validation/sprint.png)",
-    ] + isb_lines + [
+    ] + run_lines + isb_lines + [
         "",
         "Contact timing from the feet's kinematics alone (`jumper.recordings.contacts`, ball within 5 cm of its lowest",
         "height and slower than 1.5 m/s), against the plates, four sprint contacts: onset "
@@ -168,7 +185,8 @@ def main(argv=None):
         + " ms, end " + (", ".join(f"{x * 1000:+.0f}" for x in timing["end"]) if not args.quick else "n/a")
         + " ms (the toes leave after the ball).",
         "",
-        "Not yet validated here: the treadmill run (hamner2010, needs knee and ankle centres from the static trial).",
+        "All the suitable trials of `../shared/data` are in this report (winter-tableA1 and the gait2354 walk have no",
+        "flight or no force data for this comparison).",
         "",
     ] + [f"![{v.name}](validation/{v.name}.png)" for v in at10]
     (out / "validation.md").write_text("\n".join(lines) + "\n", encoding="utf-8")

@@ -184,3 +184,21 @@ def test_isb_exact_joint_moments():
     late = stance.copy()
     late[np.argmax(stance) : np.argmax(stance) + 200] = False
     assert np.all(np.abs(ours[late] - true[late]).max(axis=0) < 0.01 * peak)
+
+
+def test_treadmill_run_with_cluster_landmarks(tmp_path):
+    """hamner2010 at 10 Hz (docs/validation.md): knee/ankle centres from the static trial through the clusters.
+
+    Measured: vertical RMSE 0.127 BW, horizontal 0.065 BW, r = 0.994, implied mass 65.8 kg (65.9 kg in the setup).
+    """
+    from jumper.model.deleva import scale_model
+    from jumper.model.urdf_writer import write_urdf
+    from jumper.validation import validate_trial
+
+    runner = jumper.load_model(write_urdf(scale_model(65.9, 1.83, "male"), tmp_path / "h.urdf"))
+    folder = DATA / "hamner2010-treadmill-run"
+    v = validate_trial(runner, folder / "subject02_running.trc", folder / "subject02_running_grf.mot",
+                       MAPPINGS_DIR / "hamner2010_run.toml")
+    assert {"right_knee", "left_ankle", "neck"} <= set(v.estimated_points)
+    assert v.rmse_vertical < 0.2 and v.rmse_horizontal < 0.1 and v.correlation_vertical > 0.98
+    assert v.implied_mass == pytest.approx(65.9, rel=0.03)

@@ -19,6 +19,10 @@ Estimates (always flagged in the output):
 * ``trunk``: the thorax and lumbar joints on the line from the neck to the hip midpoint, at the model's fractions
   of that distance;
 * ``head_top``: the neck plus the model's head length along the hip-midpoint-to-neck direction;
+* ``cluster``: a landmark of the static trial (the midpoint of ``landmark`` markers) carried into every frame by the
+  rigid motion of a marker ``cluster`` on the same segment (least-squares fit, Kabsch), e.g. knee and ankle centres
+  from epicondyle and malleolus markers that only the static trial has; the file is ``[static] file``;
+* any rule with ``estimated = true`` is flagged as an estimate too (a neck from the acromia, say);
 * ``bell_hip``: a hip joint centre from the pelvis markers (Bell, Pedersen & Brand 1990): from the mid-point of the
   two ASIS markers, 19 % of the inter-ASIS distance backwards and 30 % downwards in the pelvis' sagittal axes
   (forward: sacrum to ASIS mid-point). Needs the lateral coordinates for the inter-ASIS distance.
@@ -51,9 +55,11 @@ def read_mapping(path) -> dict:
             raise JumperError(f"{path}: unknown base point {name!r}")
         if not isinstance(spec, dict) or not ({"marker", "midpoint", "estimate"} & set(spec)):
             raise JumperError(f"{path}: point {name!r} needs marker, midpoint or estimate")
-        if spec.get("estimate") not in (None, "extend", "trunk", "head_top", "bell_hip"):
+        if spec.get("estimate") not in (None, "extend", "trunk", "head_top", "bell_hip", "cluster"):
             raise JumperError(f"{path}: point {name!r}: unknown estimate {spec['estimate']!r}")
-    return {"path": path, "axes": (axes.get("forward", "X"), axes.get("up", "Y")), "points": points}
+    static = raw.get("static", {}).get("file")
+    return {"path": path, "axes": (axes.get("forward", "X"), axes.get("up", "Y")), "points": points,
+            "static": static}
 
 
 def used_markers(mapping: dict) -> set[str]:
@@ -67,6 +73,7 @@ def used_markers(mapping: dict) -> set[str]:
         for key in ("asis", "other_asis", "sacrum"):
             if key in spec:
                 used.add(spec[key])
+        used.update(spec.get("cluster", ()))
     return used
 
 
@@ -87,6 +94,26 @@ def _bell_hip(markers2d, lateral, spec, where):
     return mid + width[:, None] * (-0.19 * forward - 0.30 * up)
 
 
+def cluster_landmarks(mapping: dict, markers3d: dict, static3d: dict) -> dict:
+    """3-D positions (N, 3) of the ``cluster`` estimates: static landmarks moved with their marker clusters."""
+    out = {}
+    for name, spec in mapping["points"].items():
+        if spec.get("estimate") != "cluster":
+            continue
+        ref = np.array([np.nanmean(static3d[m], axis=0) for m in spec["cluster"]])  # (k, 3) in the static trial
+        landmark = np.mean([np.nanmean(static3d[m], axis=0) for m in spec["landmark"]], axis=0)
+        moving = np.stack([markers3d[m] for m in spec["cluster"]], axis=1)  # (N, k, 3)
+        ref_c, mov_c = ref.mean(axis=0), moving.mean(axis=1)
+        H = np.einsum("kd,nke->nde", ref - ref_c, moving - mov_c[:, None, :])
+        U, _, Vt = np.linalg.svd(H)
+        d = np.sign(np.linalg.det(np.einsum("nij,njk->nik", np.swapaxes(Vt, 1, 2), np.swapaxes(U, 1, 2))))
+        fix = np.ones((len(d), 3))
+        fix[:, 2] = d
+        R = np.einsum("nji,nj,nkj->nik", Vt, fix, U)  # R = V diag(1, 1, d) U^T
+        out[name] = mov_c + np.einsum("nij,j->ni", R, landmark - ref_c)
+    return out
+
+
 def apply_mapping(model, mapping: dict, markers2d: dict, lateral: dict | None = None) -> tuple[dict, list[str]]:
     """Return base points {name: (N, 2)} from sagittal markers and the list of estimated ones (flagged)."""
     where = str(mapping["path"])
@@ -102,13 +129,17 @@ def apply_mapping(model, mapping: dict, markers2d: dict, lateral: dict | None = 
     for name, spec in specs.items():
         if spec.get("estimate") == "bell_hip":
             out[name] = _bell_hip(markers2d, lateral, spec, where)
+        elif spec.get("estimate") == "cluster":
+            out[name] = _marker(markers2d, f"{name}@cluster", where)
     hips = 0.5 * (out.get("right_hip", np.nan) + out.get("left_hip", np.nan))
     for name, spec in specs.items():
         kind = spec.get("estimate")
         if kind is None:
+            if spec.get("estimated"):
+                estimated.append(name)
             continue
         estimated.append(name)
-        if kind == "bell_hip":
+        if kind in ("bell_hip", "cluster"):
             continue
         if kind == "extend":
             start = out[spec["from"]]
