@@ -202,3 +202,26 @@ def test_treadmill_run_with_cluster_landmarks(tmp_path):
     assert {"right_knee", "left_ankle", "neck"} <= set(v.estimated_points)
     assert v.rmse_vertical < 0.2 and v.rmse_horizontal < 0.1 and v.correlation_vertical > 0.98
     assert v.implied_mass == pytest.approx(65.9, rel=0.03)
+
+
+@pytest.mark.parametrize(
+    ("path", "axes"),
+    [
+        (SPRINT / "JA1Gait35.c3d", ("Y", "Z")),  # the Dorn lab: Y forward, Z up (data README)
+        (SPRINT / "JA1Gait35.trc", ("X", "Y")),  # the AddBiomechanics export: OpenSim frame
+        (DJ / "DJ1.trc", ("X", "Y")),  # drop jump: forward is the direction of the drop
+        (DATA / "hamner2010-treadmill-run" / "subject02_running.trc", ("X", "Y")),  # treadmill: the body stays put
+    ],
+)
+def test_lab_axes_are_detected_and_reported(path, axes):
+    from jumper.recordings.readers import read_markers
+
+    data = read_markers(path)
+    assert data.detect_axes() == axes
+    assert f"detected lab axes: forward {axes[0]}, up {axes[1]}" in data.notes
+
+
+def test_c3d_events_are_read():
+    events = sorted(read_c3d(SPRINT / "JA1Gait35.c3d").events, key=lambda e: e[2])
+    strikes = [round(t, 3) for side, label, t in events if label == "Foot Strike" and side == "Right"]
+    assert strikes[:2] == pytest.approx([0.352, 0.812], abs=0.002)  # the README's right stances start 0.353, 0.815 s

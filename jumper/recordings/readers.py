@@ -27,6 +27,24 @@ class MarkerData:
     markers: dict
     rate: float
     notes: list = field(default_factory=list)
+    events: list = field(default_factory=list)
+
+    def detect_axes(self) -> tuple[str, str]:
+        """Guess the (forward, up) lab axes and report them in ``notes``.
+
+        Up separates the highest and lowest markers most on average; forward is the remaining axis along which the
+        markers travel (or spread) most.
+        """
+        xyz = np.stack([v for v in self.markers.values()], axis=1)  # (N, M, 3)
+        mean = np.nanmean(xyz, axis=0)  # (M, 3)
+        spread = np.nanmax(mean, axis=0) - np.nanmin(mean, axis=0)
+        up = int(np.argmax(spread))
+        travel = np.nanmean(np.abs(xyz[-1] - xyz[0]), axis=0) + 0.1 * spread
+        travel[up] = -np.inf
+        forward = int(np.argmax(travel))
+        axes = ("XYZ"[forward], "XYZ"[up])
+        self.notes.append(f"detected lab axes: forward {axes[0]}, up {axes[1]}")
+        return axes
 
     def sagittal(self, axes=("X", "Y")) -> dict:
         """{label: (N, 2)} projected on (forward, up) lab axes, e.g. ("X", "Y") or ("Y", "Z")."""
@@ -173,7 +191,16 @@ def read_c3d(path) -> MarkerData:
     markers = {lab: pts[:3, k, :].T * _UNITS[units] for k, lab in enumerate(labels)}
     time = (first + np.arange(n)) / rate
     notes = [f"{path.name}: {n} frames at {rate:g} Hz, {len(labels)} markers, units {units} -> m"]
-    return MarkerData(path, time, markers, rate, notes)
+    events = []
+    ev = c["parameters"].get("EVENT", {})
+    if "TIMES" in ev and "LABELS" in ev:
+        times = np.asarray(ev["TIMES"]["value"], dtype=float)
+        times = times[1] + 60.0 * times[0] if times.ndim == 2 else times  # C3D stores (minutes, seconds)
+        contexts = ev.get("CONTEXTS", {}).get("value", [""] * len(times))
+        events = [(str(ctx).strip(), str(lab).strip(), float(tm) - time[0])
+                  for ctx, lab, tm in zip(contexts, ev["LABELS"]["value"], times, strict=False)]
+        notes.append(f"{len(events)} events (times from the first frame)")
+    return MarkerData(path, time, markers, rate, notes, events)
 
 
 def read_c3d_plates(path, axes=("Y", "Z")) -> tuple[np.ndarray, list[dict]]:
