@@ -12,6 +12,21 @@ ROOT = Path(__file__).resolve().parents[1]
 DROP_JUMPS = ("DJ1", "DJ2", "DJ3", "DJAsym1", "DJAsym2", "DJAsym3")
 
 
+def plot_forces(plt, v, title, path):
+    """Plot computed vs measured vertical and horizontal force of one validated trial."""
+    fig, ax = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    for k, label in ((1, "vertical"), (0, "horizontal")):
+        ax[1 - k].plot(v.time, v.measured[:, k], "k", label=f"{label}, plates")
+        ax[1 - k].plot(v.time, v.computed[:, k], "C1", label=f"{label}, computed ({v.cutoff:g} Hz)")
+        ax[1 - k].set_ylabel("force / BW")
+        ax[1 - k].legend(fontsize=8)
+    ax[1].set_xlabel("time [s]")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
 def main(argv=None):
     import matplotlib
 
@@ -43,17 +58,8 @@ def main(argv=None):
             v = validate_trial(model, data / f"{trial}.trc", data / f"{trial}_grf.mot", mapping, cutoff, trial)
             rows.append(v)
             if cutoff == 10.0:
-                fig, ax = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
-                for k, label in ((1, "vertical"), (0, "horizontal")):
-                    ax[1 - k].plot(v.time, v.measured[:, k], "k", label=f"{label}, plates")
-                    ax[1 - k].plot(v.time, v.computed[:, k], "C1", label=f"{label}, computed m(a_com - g)")
-                    ax[1 - k].set_ylabel("force / BW")
-                    ax[1 - k].legend(fontsize=8)
-                ax[1].set_xlabel("time [s]")
-                fig.suptitle(f"{trial}: computed vs measured ground reaction (10 Hz)")
-                fig.tight_layout()
-                fig.savefig(out / "validation" / f"{trial}.png", dpi=80)
-                plt.close(fig)
+                plot_forces(plt, v, f"{trial}: computed vs measured ground reaction (10 Hz)",
+                            out / "validation" / f"{trial}.png")
     lines = [
         "# Validation against force plates",
         "",
@@ -93,18 +99,8 @@ def main(argv=None):
         loaded = np.flatnonzero(plates_support != "flight")
         window = slice(loaded[0] - 20, loaded[-1] + 20)
         timing = timing_error(plates_support[window], kin[window], float(np.diff(data_s.time).mean()))
-        v = sprint[0]
-        fig, ax = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
-        for k, label in ((1, "vertical"), (0, "horizontal")):
-            ax[1 - k].plot(v.time, v.measured[:, k], "k", label=f"{label}, plates")
-            ax[1 - k].plot(v.time, v.computed[:, k], "C1", label=f"{label}, computed (10 Hz)")
-            ax[1 - k].set_ylabel("force / BW")
-            ax[1 - k].legend(fontsize=8)
-        ax[1].set_xlabel("time [s]")
-        fig.suptitle("Sprint JA1Gait35: single-leg contacts, determinate ground reaction vs plates")
-        fig.tight_layout()
-        fig.savefig(out / "validation" / "sprint.png", dpi=80)
-        plt.close(fig)
+        plot_forces(plt, sprint[0], "Sprint JA1Gait35: single-leg contacts, determinate ground reaction vs plates",
+                    out / "validation" / "sprint.png")
     run_lines = []
     if not args.quick:
         run_dir = Path(args.data) / "hamner2010-treadmill-run"
