@@ -77,3 +77,23 @@ def _balance(model, q, side="right"):
     from jumper.model.postures import balance_over_contact
 
     return balance_over_contact(model, q, side)
+
+
+def planar_fext(model, pm, data, loads):
+    """Pinocchio fext from planar loads [(segment index, point (2,), world force (2,), world moment z)].
+
+    ``data`` must hold the placements of the configuration (forwardKinematics done); works for any Pinocchio model
+    that has the jumper's segment links (the augmented one too).
+    """
+    import pinocchio as pin
+
+    fext = pin.StdVec_Force()
+    for _ in range(pm.njoints):
+        fext.append(pin.Force.Zero())
+    for segment, X, f, m_z in loads:
+        jid = pm.frames[pm.getFrameId(model.segment_names[segment])].parentJoint
+        oMi = data.oMi[jid]
+        f3 = np.array([f[0], f[1], 0.0])
+        n3 = np.array([0.0, 0.0, m_z]) + np.cross(np.r_[X, 0.0] - oMi.translation, f3)
+        fext[jid] = fext[jid] + pin.Force(oMi.rotation.T @ f3, oMi.rotation.T @ n3)
+    return fext

@@ -6,7 +6,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import gentle_state
+from conftest import gentle_state, planar_fext
 
 import jumper
 from jumper.dynamics import determinate
@@ -66,22 +66,10 @@ def test_prismatic_generalized_forces_are_eq20_reactions(model, side):
     for k in range(3):
         qa, va, aa = (_to_augmented(model, pm, x[k]) for x in (q, v, a))
         pin.forwardKinematics(pm, data, qa)
-        fext = pin.StdVec_Force()
-        for _ in range(pm.njoints):
-            fext.append(pin.Force.Zero())
-
-        def push(segment, X, f_world, m_z=0.0, fext=fext):
-            jid = pm.frames[pm.getFrameId(model.segment_names[segment])].parentJoint
-            oMi = data.oMi[jid]
-            f3 = np.array([f_world[0], f_world[1], 0.0])
-            n3 = np.array([0.0, 0.0, m_z]) + np.cross(np.r_[X, 0.0] - oMi.translation, f3)
-            fext[jid] = fext[jid] + pin.Force(oMi.rotation.T @ f3, oMi.rotation.T @ n3)
-
         foot = {"right": 10, "left": 13}[side]
-        push(foot, sol.contact_point[k], sol.ground_reaction[k, :2], sol.ground_reaction[k, 2])
-        for m, ends in enumerate(geo.ends):
-            for seg, X, u in ends:
-                push(seg, X[k], F_m[k, m] * u[k])
+        loads = [(foot, sol.contact_point[k], sol.ground_reaction[k, :2], sol.ground_reaction[k, 2])]
+        loads += [(seg, X[k], F_m[k, m] * u[k], 0.0) for m, ends in enumerate(geo.ends) for seg, X, u in ends]
+        fext = planar_fext(model, pm, data, loads)
         tau = pin.rnea(pm, data, qa, va, aa, fext)
         for jj, name in enumerate(LEG[side]):
             parent = model.parent[model.joint_names.index(name) + 1]

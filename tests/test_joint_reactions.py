@@ -3,7 +3,7 @@
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import gentle_state
+from conftest import gentle_state, planar_fext
 
 import jumper
 from jumper.dynamics import determinate
@@ -26,23 +26,6 @@ def test_without_muscles_equal_rigid_reactions_of_eq13(model, side):
     assert np.abs(lam - expected).max() < 1e-9 * np.abs(expected).max()
 
 
-def _fext_from(model, q, forces_world, moments_world, points):
-    """External forces (world force, world moment, application point) per segment -> Pinocchio fext."""
-    pm = model.pin_model
-    data = pm.createData()
-    pin.forwardKinematics(pm, data, q)
-    fext = pin.StdVec_Force()
-    for _ in range(pm.njoints):
-        fext.append(pin.Force.Zero())
-    for seg, f, n, X in zip(points["segment"], forces_world, moments_world, points["X"], strict=True):
-        jid = pm.frames[pm.getFrameId(model.segment_names[seg])].parentJoint
-        oMi = data.oMi[jid]
-        f3 = np.array([f[0], f[1], 0.0])
-        n3 = np.array([0.0, 0.0, n]) + np.cross(np.r_[X, 0.0] - oMi.translation, f3)
-        fext[jid] = fext[jid] + pin.Force(oMi.rotation.T @ f3, oMi.rotation.T @ n3)
-    return fext
-
-
 @pytest.mark.parametrize("side", ["right", "left"])
 def test_with_muscles_equal_pinocchio_joint_wrenches(model, side):
     """rnea with the ground wrench and the muscle span forces as fext: data.f of hip, knee, ankle = Eq. 20."""
@@ -58,16 +41,10 @@ def test_with_muscles_equal_pinocchio_joint_wrenches(model, side):
     pm = model.pin_model
     data = pm.createData()
     for k in range(3):
-        pts = {"segment": [SEG[side][2]], "X": [sol.contact_point[k]]}
-        forces = [sol.ground_reaction[k, :2]]
-        moments = [sol.ground_reaction[k, 2]]
-        for m, ends in enumerate(geo.ends):
-            for seg, X, u in ends:
-                pts["segment"].append(seg)
-                pts["X"].append(X[k])
-                forces.append(F_m[k, m] * u[k])
-                moments.append(0.0)
-        fext = _fext_from(model, q[k], forces, moments, pts)
+        loads = [(SEG[side][2], sol.contact_point[k], sol.ground_reaction[k, :2], sol.ground_reaction[k, 2])]
+        loads += [(seg, X[k], F_m[k, m] * u[k], 0.0) for m, ends in enumerate(geo.ends) for seg, X, u in ends]
+        pin.forwardKinematics(pm, data, q[k])
+        fext = planar_fext(model, pm, data, loads)
         pin.rnea(pm, data, q[k], v[k], a[k], fext)
         pin.forwardKinematics(pm, data, q[k])  # data.f is in the joint frames: world rotation from oMi
         for jj, j in enumerate(LEG[side]):
