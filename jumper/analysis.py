@@ -97,7 +97,7 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
         sol.residual[double] = residual[double]
         sol.extra["measured_feet"] = wrenches
         if double.any() and model.muscles is not None:
-            _double_support_muscles(model, sol, p, p_ddot, double, wrenches)
+            _double_support_muscles(model, sol, p_ddot, double, wrenches)
     if kinematic:
         double = support == "double"
         for name in ("ground_reaction", "joint_torques", "muscle_forces", "joint_reactions", "residual"):
@@ -118,38 +118,30 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
     return sol, out
 
 
-def _double_support_muscles(model, sol, p, p_ddot, double, wrenches):
+def _double_support_muscles(model, sol, p_ddot, double, wrenches):
     """Muscles and joint reactions of the more loaded leg in double support, from the measured-force torques.
 
     The contract fields hold one supporting leg: in double support it is the leg whose plate carries more of the
     vertical force; its status says so. The other leg is not analyzed (the 14-segment model has one muscle set).
     """
     from jumper.dynamics.determinate import segment_loads
-    from jumper.dynamics.joint_reactions import leg_joint_reactions
-    from jumper.dynamics.muscle_paths import leg_muscle_geometry
-    from jumper.dynamics.static_optimization import static_optimization
-    from jumper.model.kinematics import joint_and_com_positions, point_position, q_from_p, segment_angles
+    from jumper.dynamics.supporting_leg import analyze_leg
+    from jumper.model.kinematics import point_position
     from jumper.model.names import LEG_JOINTS, LEG_SEGMENTS
 
-    q, _ = q_from_p(model, p)
-    theta = segment_angles(model, q)
-    O, _ = joint_and_com_positions(model, q[:, :2], theta)
+    O, theta = sol.extra["joint_positions"], sol.extra["theta"]  # the configuration the solution was computed on
     F_seg, _ = segment_loads(model, p_ddot)
     right_more = wrenches["right"][:, 1] >= wrenches["left"][:, 1]
-    ms = model.muscles
     for side in ("right", "left"):
         rows = np.flatnonzero(double & (right_more if side == "right" else ~right_more))
         if rows.size == 0:
             continue
-        geo = leg_muscle_geometry(model, O[rows], theta[rows], side)
-        tau = sol.joint_torques[rows][:, list(LEG_JOINTS[side])]
-        so = static_optimization(geo.moment_arms, tau, ms.areas, ms.stress_min, ms.stress_max)
-        forces = so.sigma * ms.areas
-        lam = leg_joint_reactions(model, side, F_seg[rows], wrenches[side][rows, :2],
-                                  geo.segment_forces(np.nan_to_num(forces)))
-        lam[so.status != "ok"] = np.nan
-        sol.muscle_forces[rows], sol.moment_arms[rows], sol.joint_reactions[rows] = forces, geo.moment_arms, lam
+        leg = analyze_leg(model, side, O[rows], theta[rows], sol.joint_torques[rows][:, list(LEG_JOINTS[side])],
+                          F_seg[rows], wrenches[side][rows, :2])
+        sol.muscle_forces[rows], sol.moment_arms[rows] = leg.forces, leg.geometry.moment_arms
+        sol.joint_reactions[rows] = leg.reactions
         sol.ground_reaction[rows] = wrenches[side][rows]
         sol.contact_point[rows] = point_position(model, O[rows], theta[rows], LEG_SEGMENTS[side][2],
                                                  model.contact_xy[side])
-        sol.status[rows] = np.where(so.status == "ok", f"double: measured forces, {side} leg", so.status)
+        status = leg.optimization.status
+        sol.status[rows] = np.where(status == "ok", f"double: measured forces, {side} leg", status)

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from jumper.dynamics import determinate
-from jumper.dynamics.joint_reactions import leg_joint_reactions
-from jumper.dynamics.muscle_paths import WRAPPINGS, leg_muscle_geometry
-from jumper.dynamics.static_optimization import CRITERIA, static_optimization
+from jumper.dynamics.muscle_paths import WRAPPINGS
+from jumper.dynamics.static_optimization import CRITERIA
+from jumper.dynamics.supporting_leg import analyze_leg
 from jumper.errors import JumperError
 from jumper.model.kinematics import check_p
 from jumper.model.names import LEG_JOINTS, SUPPORTS
@@ -98,26 +98,20 @@ def inverse_dynamics(model, p, p_ddot, support, *, formulation="projected", musc
         rows = np.flatnonzero(codes == code)
         if rows.size == 0:
             continue
-        R = det.ground_reaction[rows, :2]
         if not do_muscles:
             continue
-        geo = leg_muscle_geometry(model, det.joint_positions[rows], det.theta[rows], side, wrapping)
-        tau = det.joint_torques[rows][:, list(LEG_JOINTS[side])]
-        ms = model.muscles
-        so = static_optimization(geo.moment_arms, tau, ms.areas, ms.stress_min, ms.stress_max, criterion,
-                                 reserve_weight)
-        F_m = so.sigma * ms.areas
-        arms[rows] = geo.moment_arms
+        leg = analyze_leg(model, side, det.joint_positions[rows], det.theta[rows],
+                          det.joint_torques[rows][:, list(LEG_JOINTS[side])], F_seg[rows],
+                          det.ground_reaction[rows, :2], criterion, wrapping, reserve_weight)
+        so = leg.optimization
+        arms[rows] = leg.geometry.moment_arms
         stresses[rows] = so.sigma
-        forces[rows] = F_m
+        forces[rows] = leg.forces
         status[rows] = so.status
         optimality[rows] = np.column_stack((so.primal_residual, so.dual_residual))
         if reserve is not None:
             reserve[rows] = so.reserve
-        seg_forces = geo.segment_forces(np.nan_to_num(F_m))
-        lam = leg_joint_reactions(model, side, F_seg[rows], R, seg_forces)
-        lam[so.status != "ok"] = np.nan
-        reactions[rows] = lam
+        reactions[rows] = leg.reactions
     return InverseDynamicsSolution(
         model=model,
         support=np.array(SUPPORTS, dtype=object)[codes].astype(str),
