@@ -54,7 +54,7 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
     from jumper.plots import phase_panels
     from jumper.recordings.markers_csv import read_markers_csv
     from jumper.recordings.plates import foot_wrenches
-    from jumper.validation import load_trial
+    from jumper.validation import load_points, load_trial
 
     markers_path = Path(markers_path)
     synthetic = False
@@ -62,22 +62,12 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
         t, points, support, comment = read_markers_csv(markers_path)
         synthetic = "SYNTHETIC" in comment
         estimated, feet = [], None
+    elif mapping_path is None:
+        raise JumperError(f"{markers_path}: --mapping is needed for a .trc/.c3d recording")
     elif forces_path is None:
-        if mapping_path is None:
-            raise JumperError(f"{markers_path}: --mapping is needed for a .trc/.c3d recording")
-        from jumper.recordings.mapping import apply_mapping, read_mapping, used_markers
-        from jumper.recordings.readers import read_markers
-
-        data = read_markers(markers_path)
-        mapping = read_mapping(mapping_path)
-        data.keep(used_markers(mapping))
-        data.fill_gaps()
-        lateral = data.lateral(mapping["axes"])
-        points, estimated = apply_mapping(model, mapping, data.sagittal(mapping["axes"]), lateral)
+        data, points, estimated, _, _ = load_points(model, markers_path, mapping_path)
         t, support, feet = data.time, None, None
     else:
-        if mapping_path is None:
-            raise JumperError(f"{markers_path}: --mapping is needed for a .trc/.c3d recording")
         data, points, estimated, plates, support, owners = load_trial(model, markers_path, forces_path, mapping_path)
         t = data.time
         feet = (plates, owners)

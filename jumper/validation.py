@@ -40,11 +40,14 @@ class TrialValidation:
     contact: np.ndarray
 
 
-def load_trial(model, markers_path, forces_path, mapping_path):
-    """Markers -> base points (with gap filling) and plates -> support, per marker frame."""
+def load_points(model, markers_path, mapping_path):
+    """Markers -> base points: mapped markers kept, static-trial landmarks carried in, gaps filled, mapping applied.
+
+    Returns the marker data, the sagittal base points, the estimated ones, the mapping and the base points' lateral
+    coordinates (column 0; for telling the feet apart on the plates).
+    """
     from jumper.recordings.mapping import apply_mapping, read_mapping, used_markers
-    from jumper.recordings.plates import assign_feet, plates_from_mot, resample
-    from jumper.recordings.readers import read_markers, read_mot
+    from jumper.recordings.readers import read_markers
 
     data = read_markers(markers_path)
     mapping = read_mapping(mapping_path)
@@ -60,6 +63,15 @@ def load_trial(model, markers_path, forces_path, mapping_path):
     lateral_markers = data.lateral(mapping["axes"])
     points, estimated = apply_mapping(model, mapping, data.sagittal(mapping["axes"]), lateral_markers)
     lateral, _ = apply_mapping(model, mapping, lateral_markers, lateral_markers)
+    return data, points, estimated, mapping, lateral
+
+
+def load_trial(model, markers_path, forces_path, mapping_path):
+    """Markers -> base points (:func:`load_points`) and plates -> support, per marker frame."""
+    from jumper.recordings.plates import assign_feet, plates_from_mot, resample
+    from jumper.recordings.readers import read_mot
+
+    data, points, estimated, mapping, lateral = load_points(model, markers_path, mapping_path)
     if Path(forces_path).suffix.lower() == ".c3d":
         from jumper.recordings.readers import read_c3d_plates
 

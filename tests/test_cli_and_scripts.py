@@ -117,3 +117,14 @@ def test_analyze_without_plates_detects_contacts_from_the_feet(tmp_path, model, 
     detected = np.array([r["support"] for r in rows])
     agree = np.mean(detected == np.asarray(data["support"]))
     assert agree > 0.85  # measured 0.9: the ball lands sliding, so onsets come late
+
+
+def test_analyze_without_plates_uses_the_static_trial_too(tmp_path):
+    """The no-plates path loads markers as the plates path does (static-trial knee and ankle landmarks included)."""
+    folder = ROOT.parent / "shared" / "data" / "hamner2010-treadmill-run"
+    argv = ["analyze", str(folder / "subject02_running.trc"), "--mapping",
+            str(ROOT / "models" / "mappings" / "hamner2010_run.toml"), "--mass", "65.9", "--height", "1.83",
+            "--out", str(tmp_path)]
+    assert main(argv) == 0
+    text = (tmp_path / "summary.txt").read_text(encoding="utf-8")
+    assert "right_knee" in text and "'source': 'feet kinematics'" in text
