@@ -50,6 +50,15 @@ class InverseDynamicsSolution:
     synthetic: bool = False
     extra: dict = field(default_factory=dict)
 
+    def take(self, rows) -> InverseDynamicsSolution:
+        """Restrict the solution to ``rows`` (a mask or indices): every per-frame array is sliced, extras too."""
+        from dataclasses import fields, replace
+
+        sliced = {f.name: getattr(self, f.name)[rows] for f in fields(self)
+                  if isinstance(getattr(self, f.name), np.ndarray)}
+        sliced["extra"] = {k: v[rows] for k, v in self.extra.items()}
+        return replace(self, **sliced)
+
     @property
     def n_frames(self) -> int:
         """Number of frames N."""

@@ -89,20 +89,11 @@ def summarize(sol, data, name):
 
 def write_phase(sol, data, name, out_dir: Path):
     """results.csv, panels.png and summary.json of one phase into ``out_dir``."""
-    from dataclasses import replace
-
     from jumper.plots import phase_panels
 
     out_dir.mkdir(parents=True, exist_ok=True)
     mask = phase_window(data, name)
-    part = replace(
-        sol,
-        support=sol.support[mask], ground_reaction=sol.ground_reaction[mask], residual=sol.residual[mask],
-        joint_torques=sol.joint_torques[mask], muscle_forces=sol.muscle_forces[mask],
-        moment_arms=sol.moment_arms[mask], joint_reactions=sol.joint_reactions[mask], status=sol.status[mask],
-        contact_point=sol.contact_point[mask], q=sol.q[mask], constraint_violation=sol.constraint_violation[mask],
-        time=sol.time[mask], extra={},
-    )
+    part = sol.take(mask)
     part.to_csv(out_dir / "results.csv")
     phase_panels(part, out_dir / "panels.png", f"phase {PHASES[name][2]} ({name})",
                  truth=data["truth_ground_reaction"][mask], synthetic=True)
