@@ -61,6 +61,11 @@ def segment_angles(model, q: np.ndarray) -> np.ndarray:
     return q[:, 2:3] + phi_seg @ model.path_to.T
 
 
+def segment_rates(model, q, v, a) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Absolute angles, angular velocities and accelerations of the segments, each (N, 14), from (q, v, a)."""
+    return segment_angles(model, q), segment_angles(model, v), segment_angles(model, a)
+
+
 def joint_and_com_positions(model, T: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Proximal joint positions O_i and centres of mass C_i, each (N, 14, 2) [m], given T and theta (N, 14).
 
@@ -144,13 +149,7 @@ def rigid_velocity_acceleration(model, q, v, a) -> tuple[np.ndarray, np.ndarray]
     Computed analytically: for every hinge, p_ddot = D a + D_dot v (Eq. 5 differentiated).
     """
     q, v, a = (np.atleast_2d(x) for x in (q, v, a))
-    theta = segment_angles(model, q)
-    zero_seg = np.zeros((len(q), N_SEGMENTS))
-    omega, alpha = zero_seg.copy(), zero_seg.copy()
-    omega[:, 1:] = hinge_angles(model, v)
-    alpha[:, 1:] = hinge_angles(model, a)
-    omega = v[:, 2:3] + omega @ model.path_to.T
-    alpha = a[:, 2:3] + alpha @ model.path_to.T
+    theta, omega, alpha = segment_rates(model, q, v, a)
     n = len(q)
     vel = np.empty((n, N_SEGMENTS, 2))
     acc = np.empty((n, N_SEGMENTS, 2))
@@ -219,12 +218,7 @@ __all__ = [
 def point_kinematics(model, q, v, a, segment: int, xy) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Position, velocity and acceleration (each (N, 2)) of a point ``xy`` [m] fixed in ``segment``."""
     q, v, a = (np.atleast_2d(x) for x in (q, v, a))
-    theta = segment_angles(model, q)
-    z = np.zeros((len(q), N_SEGMENTS))
-    omega, alpha = z.copy(), z.copy()
-    omega[:, 1:], alpha[:, 1:] = hinge_angles(model, v), hinge_angles(model, a)
-    omega = v[:, 2:3] + omega @ model.path_to.T
-    alpha = a[:, 2:3] + alpha @ model.path_to.T
+    theta, omega, alpha = segment_rates(model, q, v, a)
     pos, vel, acc = q[:, :2].copy(), v[:, :2].copy(), a[:, :2].copy()
     chain = np.flatnonzero(model.path_to[segment])  # head ... segment
     for k, nxt in zip(chain, list(chain[1:]) + [None], strict=True):
