@@ -93,7 +93,7 @@ def inverse_dynamics(model, p, p_ddot, support, *, formulation="projected", musc
     do_muscles = muscles and model.muscles is not None
     if not do_muscles:
         status[codes != 0] = "no muscle model" if model.muscles is None else "muscles off"
-    F_seg, _ = determinate.segment_loads(model, p_ddot)
+    F_seg = det.segment_forces
     for side, code in (("right", 1), ("left", 2)):
         rows = np.flatnonzero(codes == code)
         if rows.size == 0:

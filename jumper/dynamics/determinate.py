@@ -44,6 +44,7 @@ class Determinate:
     q : (N, 16) Pinocchio configuration fitted to p
     constraint_violation : (N,) [m]
     rigid_reactions : (N, 13, 2) lambda* of Eq. 13 [N] (force of parent on child) or None
+    segment_forces : (N, 14, 2) m_i (a_Ci - g) [N], the loads Q was built from (the joint reactions reuse them)
     """
 
     ground_reaction: np.ndarray
@@ -56,6 +57,7 @@ class Determinate:
     theta: np.ndarray
     q: np.ndarray
     constraint_violation: np.ndarray
+    segment_forces: np.ndarray
     rigid_reactions: np.ndarray | None = None
 
 
@@ -120,7 +122,7 @@ def projected(model, p, p_ddot, codes) -> Determinate:
     F, Nz = segment_loads(model, p_ddot)
     Q = generalized_forces(model, O, C, F, Nz)
     lam, tau, residual, P = solve_support(model, Q, O, theta, codes)
-    return Determinate(lam, residual, tau, Q, P, O, C, theta, q, violation)
+    return Determinate(lam, residual, tau, Q, P, O, C, theta, q, violation, F)
 
 
 def full(model, p, p_ddot, codes) -> Determinate:
@@ -137,7 +139,7 @@ def full(model, p, p_ddot, codes) -> Determinate:
     residual = np.where(codes[:, None] == 0, x[:, :3], 0.0)
     return Determinate(
         lam, residual, x[:, 3 : 3 + N_HINGES], base.Q, base.contact_point, base.joint_positions,
-        base.com_positions, base.theta, base.q, base.constraint_violation,
+        base.com_positions, base.theta, base.q, base.constraint_violation, base.segment_forces,
         rigid_reactions=x[:, 3 + N_HINGES :].reshape(-1, N_HINGES, 2),
     )
 
