@@ -102,3 +102,103 @@ def test_moment_arms_match_opensim_wrap_cylinders(model, joint_segment, degrees)
             assert far.any() and not far[:5].any()  # equal near extension, different once the path misses
             continue
         assert diff[:, :, m].max() < 1e-5, (key, diff[:, :, m].max())
+
+
+@pytest.fixture(scope="module")
+def side_by_side(model, tmp_path_factory):
+    """OpenSim StaticOptimization + JointReaction and ours on 200 frames of a SYNTHETIC slow single-support motion."""
+    from jumper.export.peers import smooth_single_support, static_optimization_side_by_side
+
+    t, q, v, a = smooth_single_support(model, duration=1.0, rate=200.0, seed=1)
+    return static_optimization_side_by_side(model, t, q, v, a, "right", tmp_path_factory.mktemp("opensim_so"))
+
+
+def test_static_optimization_same_problem_as_opensim(model, side_by_side):
+    """Our solver on OpenSim's problem (its moment arms, the torques its forces balance): same forces, cost <= its.
+
+    Tolerances: OpenSim's Ipopt stops at its convergence criterion (1e-8 here), so its forces are near-optimal:
+    ours agree within 0.1 % of each muscle's peak, and our cost (the global optimum of a convex problem) is never
+    above OpenSim's by more than round-off.
+    """
+    from jumper.export.peers import cubic_objective
+
+    r = side_by_side
+    same = r["same_problem"]
+    assert (same.status == "ok").all()
+    F = same.sigma * model.muscles.areas
+    peak = np.abs(r["forces"]).max(axis=0)
+    assert (np.abs(F - r["forces"]).max(axis=0) < 1e-3 * peak).all()
+    ours, theirs = cubic_objective(model, F), cubic_objective(model, r["forces"])
+    assert (ours <= theirs * (1 + 1e-9)).all()
+    assert ((theirs - ours) / theirs).max() < 1e-5  # and only slightly better
+
+
+def test_opensim_balances_the_torques_we_compute(model, side_by_side):
+    """The torques OpenSim's forces balance are our exact torques within its spline-acceleration error.
+
+    OpenSim differentiates the 200 Hz coordinates by quintic GCV splines; on this slow motion that changes the
+    hip, knee and ankle torques by < 0.5 N m (of about 100 N m).
+    """
+    r = side_by_side
+    assert np.abs(r["tau_opensim"] - r["tau"]).max() < 0.5
+    assert np.abs(r["tau"]).max() > 50
+
+
+def test_our_own_solution_is_feasible_where_opensim_reports_failures(model, side_by_side):
+    """Every frame converges on our side, including those where OpenSim's Ipopt reports a failure (6-7 of 200
+    here, "restoration failed"): there our solution of its problem satisfies the equations to 1e-8 N m and
+    costs no more than the forces OpenSim returned."""
+    from jumper.export.peers import cubic_objective
+
+    r = side_by_side
+    assert (r["ours"].optimization.status == "ok").all()
+    assert r["ours"].optimization.primal_residual.max() < 1e-8
+    failed = r["opensim_failed"]
+    same = r["same_problem"]
+    assert (same.status[failed] == "ok").all() and (same.primal_residual[failed] < 1e-8).all()
+    F = same.sigma[failed] * model.muscles.areas
+    assert (cubic_objective(model, F) <= cubic_objective(model, r["forces"][failed]) * (1 + 1e-9)).all()
+
+
+def test_joint_reactions_match_opensim_on_the_same_forces(model, side_by_side):
+    """Eq. 20 fed with OpenSim's muscle forces = OpenSim's JointReaction (proximal on distal, ground axes).
+
+    Within 1 N of reactions of 1-4 kN (OpenSim's inertial forces use its spline accelerations); the gluteus is
+    taken straight there, as OpenSim leaves a path whose end lies inside its wrap cylinder straight.
+    """
+    r = side_by_side
+    diff = np.abs(r["reactions_from_opensim_forces"] - r["reactions"])
+    assert diff.max() < 1.0
+    assert np.abs(r["reactions"]).max() > 1000
+
+
+def test_frames_infeasible_for_us_fail_in_opensim_too(model, tmp_path):
+    """Eight frames of the SYNTHETIC hop's touch-down (OpenSim's splines need six or more): with OpenSim's muscle
+    geometry and the exact torques our solver proves the last four infeasible (Farkas certificate), and OpenSim
+    reports on each of them that it could not find a solution; the first four are solved by both."""
+    from jumper.export.peers import static_optimization_side_by_side
+    from jumper.synthesis.triple_jump import build_triple_jump, sample
+
+    motion = build_triple_jump(model)
+    t, q, v, a, s = sample(motion, model, 1000.0)
+    k = np.flatnonzero((s == "right") & (t < motion.events["TO1"]))[2:10]
+    r = static_optimization_side_by_side(model, t[k], q[k], v[k], a[k], "right", tmp_path)
+    status = r["exact_on_opensim_geometry"].status
+    assert list(status) == ["ok"] * 4 + ["infeasible"] * 4
+    assert r["opensim_failed"][status == "infeasible"].all()
+
+
+def test_peers_script_runs_and_asserts_its_agreements(tmp_path):
+    """scripts/peers.py on 40 frames: writes its report and ends by asserting the agreements it states."""
+    import runpy
+    import sys
+
+    out = tmp_path / "peers.md"
+    argv = sys.argv
+    sys.argv = ["peers.py", "--frames", "40", "--markdown", str(out)]
+    try:
+        runpy.run_path(str(jumper.model.loading.MODELS_DIR.parent / "scripts" / "peers.py"), run_name="__main__")
+    finally:
+        sys.argv = argv
+    text = out.read_text(encoding="utf-8")
+    assert "ID → SO → JR" in text and "JointReaction" in text

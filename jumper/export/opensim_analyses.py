@@ -1,0 +1,211 @@
+"""OpenSim 4.6's StaticOptimization and JointReaction analyses on the exported jumper model, for cross-validation.
+
+The problem is posed so that OpenSim minimizes the same cost as ours: the supporting leg's 9 muscles are
+``PathActuator`` s with optimal force A sigma_max and controls bounded to [sigma_min, sigma_max] / sigma_max, the
+activation exponent is 3 and muscle physiology is off, so OpenSim minimizes sum (sigma / sigma_max)^3, our
+sum sigma^3 up to the constant sigma_max^3 (all muscles share sigma_max). Every other coordinate (root and the 10
+hinges the muscles do not span) gets a ``CoordinateActuator``; the muscles exert no generalized force there (tested:
+D^T B_sigma'' vanishes on them), so those actuators are fixed by the equations of motion and do not change the
+muscle solution. The ground reaction is an ``ExternalForce`` at P on the supporting foot.
+
+OpenSim differentiates the coordinates itself (quintic GCV splines, no low-pass filter here), so its accelerations,
+and hence the torques it balances, differ from exact ones by the spline error: the cross-validation feeds it a
+densely sampled smooth motion.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from jumper.export.biorbd_model import from_pinocchio_order
+from jumper.export.opensim_model import add_muscle_paths, build_opensim_model, coordinate_names
+from jumper.model.names import LEG_JOINTS
+
+CONVERGENCE = 1e-8  # OpenSim StaticOptimization convergence criterion (its default is 1e-4)
+
+
+def _write_storage(path: Path, name: str, labels: list[str], t: np.ndarray, columns: np.ndarray, in_degrees: bool):
+    """Write an OpenSim storage (.mot) file: header, then time and the columns."""
+    lines = [name, "version=1", f"nRows={len(t)}", f"nColumns={len(labels) + 1}",
+             f"inDegrees={'yes' if in_degrees else 'no'}", "endheader", "\t".join(["time", *labels])]
+    lines += ["\t".join(f"{x:.15g}" for x in (t[k], *columns[k])) for k in range(len(t))]
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def _read_storage(path: Path) -> tuple[list[str], np.ndarray]:
+    """Column labels and data (rows, columns) of an OpenSim .sto file."""
+    text = path.read_text(encoding="utf-8").splitlines()
+    end = next(i for i, line in enumerate(text) if line.strip().lower() == "endheader")
+    labels = text[end + 1].split("\t")
+    data = np.array([[float(x) for x in line.split("\t")] for line in text[end + 2 :] if line.strip()])
+    return [s.strip() for s in labels], data
+
+
+def build_static_optimization_model(model, side: str):
+    """OpenSim model with the ``side`` leg's muscles and coordinate actuators on every other coordinate."""
+    import opensim as osim
+
+    om = build_opensim_model(model)
+    acts = add_muscle_paths(model, om, side)
+    ms = model.muscles
+    for pa in acts.values():
+        pa.setMinControl(float(ms.stress_min / ms.stress_max))
+        pa.setMaxControl(1.0)
+    spanned = {f"{model.joint_names[j]}_angle" for j in LEG_JOINTS[side]}
+    for name in coordinate_names(model):
+        if name in spanned:
+            continue
+        ca = osim.CoordinateActuator(name)
+        ca.setName(f"actuator_{name}")
+        ca.setOptimalForce(1e4)  # large: its share of the cost is fixed anyway (see module docstring)
+        ca.setMinControl(-1e6)
+        ca.setMaxControl(1e6)
+        om.addForce(ca)
+    return om, acts
+
+
+def run_opensim(model, t, q, ground_reaction, P, side: str, work_dir) -> dict:
+    """OpenSim StaticOptimization then JointReaction over the frames ``t`` (N,) of a ``side`` support.
+
+    Parameters
+    ----------
+    t : (N,) times [s]
+    q : (N, 16) Pinocchio configuration
+    ground_reaction : (N, 3) R_x, R_y [N], M_P [N m]
+    P : (N, 2) contact point [m]
+    side : "right" or "left", the supporting leg
+    work_dir : directory for OpenSim's files and log
+
+    Returns
+    -------
+    dict: ``forces`` (N, 9) [N] in our muscle order, ``reactions`` (N, 6) [N] hip, knee, ankle (x, y) of
+    the proximal segment on the distal one in ground axes, ``so_seconds`` and ``jr_seconds`` (wall time of each
+    analysis), ``opensim_failed`` (N,) the frames where OpenSim reported "could not find a solution" (its
+    optimizer's own verdict, parsed from its log) and the file paths.
+    """
+    import opensim as osim
+
+    work = Path(work_dir)
+    work.mkdir(parents=True, exist_ok=True)
+    log_file = work / "opensim.log"
+    osim.Logger.setLevelString("warn")
+    osim.Logger.removeFileSink()
+    osim.Logger.addFileSink(str(log_file))
+    om, acts = build_static_optimization_model(model, side)
+    om.finalizeConnections()
+    model_file = work / "jumper_so.osim"
+    om.printToXML(str(model_file))
+
+    names = coordinate_names(model)
+    qp = from_pinocchio_order(model, q)
+    rotational = np.array([not n.endswith(("_tx", "_ty")) for n in names])
+    qdeg = np.where(rotational[None], np.degrees(qp), qp)
+    coords_file = work / "coordinates.mot"
+    _write_storage(coords_file, "coordinates", names, t, qdeg, in_degrees=True)
+
+    foot = model.segment_names[LEG_JOINTS[side][2] + 1]
+    zeros = np.zeros(len(t))
+    grf = np.column_stack((ground_reaction[:, 0], ground_reaction[:, 1], zeros, P[:, 0], P[:, 1], zeros, zeros, zeros,
+                           ground_reaction[:, 2]))
+    labels = ["ground_force_vx", "ground_force_vy", "ground_force_vz", "ground_force_px", "ground_force_py",
+              "ground_force_pz", "ground_torque_x", "ground_torque_y", "ground_torque_z"]
+    grf_file = work / "ground_reaction.mot"
+    _write_storage(grf_file, "ground_reaction", labels, t, grf, in_degrees=False)
+    loads = osim.ExternalLoads()
+    ef = osim.ExternalForce()
+    ef.setName("ground")
+    ef.set_applied_to_body(foot)
+    ef.set_force_expressed_in_body("ground")
+    ef.set_point_expressed_in_body("ground")
+    ef.set_force_identifier("ground_force_v")
+    ef.set_point_identifier("ground_force_p")
+    ef.set_torque_identifier("ground_torque_")
+    ef.set_data_source_name(str(grf_file))
+    loads.cloneAndAppend(ef)
+    loads.setDataFileName(str(grf_file))
+    loads_file = work / "external_loads.xml"
+    loads.printToXML(str(loads_file))
+
+    def tool(name, analysis):
+        at = osim.AnalyzeTool()
+        at.setName(name)
+        at.setModelFilename(str(model_file))
+        at.setCoordinatesFileName(str(coords_file))
+        at.setExternalLoadsFileName(str(loads_file))
+        at.setLowpassCutoffFrequency(-1)
+        at.setInitialTime(float(t[0]))
+        at.setFinalTime(float(t[-1]))
+        at.setResultsDir(str(work))
+        at.getAnalysisSet().cloneAndAppend(analysis)
+        setup = work / f"{name}_setup.xml"
+        at.printToXML(str(setup))
+        run = osim.AnalyzeTool(str(setup))
+        t0 = time.perf_counter()
+        run.run()
+        return time.perf_counter() - t0
+
+    so = osim.StaticOptimization()
+    so.setName("StaticOptimization")
+    so.setActivationExponent(3)
+    so.setUseMusclePhysiology(False)
+    so.setConvergenceCriterion(CONVERGENCE)
+    so.setMaxIterations(2000)
+    so_seconds = tool("so", so)
+    labels, data = _read_storage(work / "so_StaticOptimization_force.sto")
+    forces = np.column_stack([data[:, labels.index(f"{side}_{k}")] for k in model.muscles.keys])
+
+    jr = osim.JointReaction()
+    jr.setName("JointReaction")
+    jr.setForcesFileName(str(work / "so_StaticOptimization_force.sto"))
+    joints = [model.joint_names[j] for j in LEG_JOINTS[side]]
+    arr = osim.ArrayStr()
+    for j in joints:
+        arr.append(j)
+    jr.setJointNames(arr)
+    child = osim.ArrayStr()
+    child.append("child")
+    jr.setOnBody(child)
+    frame = osim.ArrayStr()
+    frame.append("ground")
+    jr.setInFrame(frame)
+    jr_seconds = tool("jr", jr)
+    labels, jdata = _read_storage(work / "jr_JointReaction_ReactionLoads.sto")
+    reactions = np.column_stack([jdata[:, labels.index(f"{j}_on_{model.segment_names[LEG_JOINTS[side][k] + 1]}_in_ground_{c}")]
+                                 for k, j in enumerate(joints) for c in ("fx", "fy")])
+    osim.Logger.removeFileSink()
+    failed = _failed_times(log_file)
+    return {"t": data[:, 0], "forces": forces, "reactions": reactions, "so_seconds": so_seconds,
+            "jr_seconds": jr_seconds, "model_file": model_file,
+            "opensim_failed": np.array([np.abs(failed - x).min() < 1e-9 if len(failed) else False for x in data[:, 0]])}
+
+
+def _failed_times(log_file: Path) -> np.ndarray:
+    """Return the times [s] at which OpenSim's StaticOptimization reported that it could not find a solution."""
+    import re
+
+    text = log_file.read_text(encoding="utf-8", errors="replace") if log_file.exists() else ""
+    number = r"([-+]?[0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)"
+    return np.array([float(x) for x in re.findall(r"could not find a solution at time = " + number, text)])
+
+
+def opensim_moment_arms(model, q, side: str) -> np.ndarray:
+    """OpenSim's moment arms (N, 3, 9) [m] of the ``side`` muscles about its hip, knee and ankle coordinates."""
+    om = build_opensim_model(model)
+    acts = add_muscle_paths(model, om, side)
+    state = om.initSystem()
+    coords = om.getCoordinateSet()
+    names = coordinate_names(model)
+    qp = from_pinocchio_order(model, q)
+    joints = [coords.get(f"{model.joint_names[j]}_angle") for j in LEG_JOINTS[side]]
+    out = np.empty((len(q), 3, len(acts)))
+    for n in range(len(q)):
+        for k, name in enumerate(names):
+            coords.get(name).setValue(state, float(qp[n, k]), False)
+        om.realizePosition(state)
+        for i, c in enumerate(joints):
+            for m, key in enumerate(model.muscles.keys):
+                out[n, i, m] = acts[key].getGeometryPath().computeMomentArm(state, c)
+    return out
