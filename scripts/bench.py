@@ -49,7 +49,11 @@ def main(argv=None):
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--markdown", help="write the results table to this file")
     parser.add_argument("--million", action="store_true", help="also 10^6 frames (chunked), time and peak memory")
+    parser.add_argument("--scaling", help="only the scaling run 10^2-10^6 frames; write its plot to this PNG")
+    parser.add_argument("--largest", type=int, default=1_000_000, help="largest frame count of the scaling run")
     args = parser.parse_args(argv)
+    if args.scaling:
+        return scaling(args.scaling, args.largest, args.markdown)
 
     import pinocchio as pin
 
@@ -81,6 +85,8 @@ def main(argv=None):
         rows.append(("determinate (Eq. 15)", n, det, base, peak))
         if full is not None:
             rows.append(("determinate + muscles + SO + reactions", n, full, base, None))
+        if n == sizes[-2]:  # the other stages alone, at the largest size that also ran the full pipeline
+            rows += _stages(model, n, q, v, a, p, p_ddot, base, r)
 
     # static optimization alone, against SLSQP on the same problems
     from scipy.optimize import minimize
@@ -197,6 +203,121 @@ def main(argv=None):
             fh.write(text + "\n")
     # a physical residual, so the benchmark cannot pass on garbage: muscles reproduce the torques
     assert np.nanmax(sol.torque_balance_error()) < 1e-6
+
+
+def _stages(model, n, q, v, a, p, p_ddot, base, repeat):
+    """Rows for p -> q, muscle geometry and joint reactions alone (same frames as the rnea baseline)."""
+    from jumper.dynamics.determinate import segment_loads
+    from jumper.dynamics.joint_reactions import leg_joint_reactions
+    from jumper.dynamics.muscle_paths import leg_muscle_geometry
+    from jumper.model.kinematics import joint_and_com_positions, q_from_p, segment_angles
+
+    theta = segment_angles(model, q)
+    O, _ = joint_and_com_positions(model, q[:, :2], theta)
+    geo = leg_muscle_geometry(model, O, theta, "right")
+    F_seg, _ = segment_loads(model, p_ddot)
+    forces = np.full((n, 9), 100.0)
+    R = np.zeros((n, 2))
+    return [("p -> q (Eq. 2 inverted)", n, timed(lambda: q_from_p(model, p), repeat), base, None),
+            ("muscle geometry (paths, B_sigma'')", n, timed(lambda: leg_muscle_geometry(model, O, theta, "right"), repeat),
+             base, None),
+            ("joint reactions (Eq. 20)", n,
+             timed(lambda: leg_joint_reactions(model, "right", F_seg, R, geo.segment_forces(forces)), repeat), base, None)]
+
+
+def _peak(fn):
+    """(seconds, peak traced memory [bytes], result): one timed call, then one traced call (tracing slows it)."""
+    t0 = time.perf_counter()
+    fn()
+    elapsed = time.perf_counter() - t0
+    tracemalloc.start()
+    out = fn()
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    return elapsed, peak, out
+
+
+def scaling(png, largest, markdown=None):
+    """Time and peak memory from 10^2 to ``largest`` frames, one run each, against the rnea loop of the same run.
+
+    Stages: the determinate solve alone; the whole pipeline from a marker file (read the CSV, base points -> p,
+    Butterworth, accelerations, determinate, muscle paths, static optimization, joint reactions; chunked). One-time
+    costs (imports) are paid by a warm-up call on 100 frames before timing.
+    """
+    import tempfile
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pinocchio as pin
+
+    import jumper
+    from jumper.analysis import analyze_points
+    from jumper.recordings.markers_csv import read_markers_csv, write_markers_csv
+    from jumper.synthesis.truth import synthetic_markers
+
+    model = jumper.load_model()
+    pm = model.pin_model
+    data = pm.createData()
+    sizes = [n for n in (100, 1000, 10_000, 100_000, 1_000_000) if n <= largest]
+    rows = []
+    q, _, _, _, _ = motion(model, 100, seed=5)
+    analyze_points(model, np.arange(100) / 200.0, synthetic_markers(model, q), np.full(100, "right"), synthetic=True)
+    for n in sizes:
+        q, v, a, p, p_ddot = motion(model, n, seed=4)
+        t0 = time.perf_counter()
+        for k in range(n):
+            pin.rnea(pm, data, q[k], v[k], a[k])
+        rnea = time.perf_counter() - t0
+        det = _peak(lambda p=p, p_ddot=p_ddot: jumper.inverse_dynamics(model, p, p_ddot, "right", muscles=False))
+        t = np.arange(n) / 200.0
+        pts = synthetic_markers(model, q)
+        del v, a, p, p_ddot
+        with tempfile.TemporaryDirectory() as tmp:
+            path = write_markers_csv(f"{tmp}/markers.csv", t, pts, np.full(n, "right"), "SYNTHETIC benchmark motion")
+            del pts
+
+            def from_file(path=path):
+                tt, points, support, _ = read_markers_csv(path)
+                return analyze_points(model, tt, points, support, synthetic=True)
+
+            full = _peak(from_file)
+        assert np.nanmax(full[2].torque_balance_error()) < 1e-6  # muscles reproduce the torques in every frame
+        rows.append((n, rnea, det[0], det[1], full[0], full[1]))
+        print(f"{n:>8} frames: rnea loop {rnea / n * 1e6:.2f}, determinate {det[0] / n * 1e6:.2f}, "
+              f"pipeline from file {full[0] / n * 1e6:.2f} µs/frame; peak {det[1] / 1e6:.0f} / {full[1] / 1e6:.0f} MB",
+              flush=True)
+    r = np.array(rows)
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
+    ax1.loglog(r[:, 0], r[:, 1] / r[:, 0] * 1e6, "o-", label="pin.rnea Python loop (floor)")
+    ax1.loglog(r[:, 0], r[:, 2] / r[:, 0] * 1e6, "o-", label="determinate (Eq. 15)")
+    ax1.loglog(r[:, 0], r[:, 4] / r[:, 0] * 1e6, "o-", label="whole pipeline from a marker file")
+    ax1.set_xlabel("frames")
+    ax1.set_ylabel("µs / frame")
+    ax1.legend(fontsize=8)
+    ax2.loglog(r[:, 0], r[:, 3] / 1e6, "o-", label="determinate")
+    ax2.loglog(r[:, 0], r[:, 5] / 1e6, "o-", label="whole pipeline from a marker file")
+    ax2.set_xlabel("frames")
+    ax2.set_ylabel("peak traced memory [MB]")
+    ax2.legend(fontsize=8)
+    fig.suptitle("jumper scaling (SYNTHETIC near-standing motion, one run per size)")
+    fig.tight_layout()
+    fig.savefig(png, dpi=100)
+    lines = ["", "## Scaling (`python scripts/bench.py --scaling docs/benchmarks_scaling.png`)", "",
+             f"Machine: {platform.machine()}, Python {platform.python_version()}; one run per size; SYNTHETIC motion.",
+             "", "| frames | rnea loop µs/frame | determinate µs/frame | ratio | peak MB | pipeline from file µs/frame | "
+             "ratio | peak MB |", "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for n, rn, dt, dm, ft, fm in rows:
+        lines.append(f"| {int(n)} | {rn / n * 1e6:.2f} | {dt / n * 1e6:.2f} | {dt / rn:.2f} | {dm / 1e6:.0f} | "
+                     f"{ft / n * 1e6:.2f} | {ft / rn:.2f} | {fm / 1e6:.0f} |")
+    lines += ["", "![scaling](benchmarks_scaling.png)", ""]
+    text = "\n".join(lines)
+    print(text)
+    if markdown:
+        with open(markdown, "a", encoding="utf-8") as fh:
+            fh.write(text)
+    return rows
 
 
 if __name__ == "__main__":

@@ -70,6 +70,16 @@ def test_phase_script_runs_and_checks_its_residual(tmp_path):
     assert 2.5 <= summary["peak_vertical_bw"] <= 8.0
     assert (tmp_path / "step" / "panels.png").stat().st_size > 10_000
     assert (tmp_path / "results.csv").read_text(encoding="utf-8").startswith("# SYNTHETIC")
+    # the joint angles that leave the anatomical ranges are printed in the summary, one line each (or "none")
+    import jumper
+    from jumper.synthesis.ranges import range_violations
+    from jumper.synthesis.run import synthesize
+
+    model = jumper.load_model()
+    data = synthesize(model)
+    text = (tmp_path / "summary.md").read_text(encoding="utf-8")
+    assert "outside the anatomical ranges" in text
+    assert all(f"- {line}" in text for line in range_violations(model, data["q"], data["t"]))
 
 
 def test_bench_quick_runs():
@@ -77,6 +87,15 @@ def test_bench_quick_runs():
                          text=True, timeout=600)
     assert run.returncode == 0, run.stderr[-2000:]
     assert "ratio to rnea loop" in run.stdout
+
+
+def test_bench_scaling_runs(tmp_path):
+    """The scaling run on 10^2-10^3 frames: table and plot; it asserts the muscles reproduce the torques."""
+    png = tmp_path / "scaling.png"
+    run = subprocess.run([sys.executable, str(ROOT / "scripts" / "bench.py"), "--scaling", str(png), "--largest", "1000"],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "| 1000 |" in run.stdout and png.stat().st_size > 10_000
 
 
 DATA = ROOT.parent / "shared" / "data" / "opencap-subject4-dropjump"

@@ -106,3 +106,31 @@ def test_bad_options():
         synthesize(None, rate=5)
     with pytest.raises(jumper.JumperError, match="marker noise must be >= 0"):
         synthesize(None, noise_mm=-1)
+
+
+@pytest.mark.parametrize(
+    ("joint", "hinge", "degrees", "flagged"),
+    [
+        (None, None, 0.0, None),  # upright standing: every angle in range
+        ("right_knee", 8, 20.0, "right_knee: -20.0 deg"),  # knee hyperextended by 20 deg (hinge +Z = extension)
+        ("left_hip", 10, 135.0, "left_hip: 135.0 deg"),  # hip flexed past 130 deg
+        ("right_elbow", 4, -10.0, "right_elbow: -10.0 deg"),  # elbow hyperextended
+    ],
+)
+def test_anatomical_range_report(model, joint, hinge, degrees, flagged):
+    """The range report names the joint, its extreme angle and the frame; standing is clean."""
+    from jumper.model.kinematics import q_from_p
+    from jumper.model.postures import standing_posture
+    from jumper.synthesis.ranges import anatomical_angles, range_violations
+
+    q, _ = q_from_p(model, standing_posture(model)[None])
+    if hinge is not None:
+        q[0, model.hinge_v_index[hinge]] += np.radians(degrees) * model.hinge_sign[hinge]
+    angles = anatomical_angles(model, q)
+    assert all(abs(a[0]) < 1e-9 for n, a in angles.items() if n != joint)  # standing is the zero of every angle
+    lines = range_violations(model, q)
+    if flagged is None:
+        assert lines == []
+    else:
+        assert len(lines) == 1 and lines[0].startswith(flagged) and "at frame 0" in lines[0]
+

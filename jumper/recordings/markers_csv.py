@@ -53,18 +53,20 @@ def read_markers_csv(path) -> tuple[np.ndarray, dict, np.ndarray | None, str]:
     if len(coords) % 2 or any(not (a.endswith("_x") and b.endswith("_y") and a[:-2] == b[:-2])
                               for a, b in zip(coords[::2], coords[1::2], strict=True)):
         raise JumperError(f"{path}: columns must come in <point>_x, <point>_y pairs")
-    data = []
-    support = []
-    for line_no, row in enumerate(rows[1:], start=2):
-        if len(row) != len(header):
-            raise JumperError(f"{path}: line {line_no} has {len(row)} fields, expected {len(header)}")
-        try:
-            data.append([float(x) for x in (row[:-1] if has_support else row)])
-        except ValueError:
-            raise JumperError(f"{path}: line {line_no}: not a number in {row!r}") from None
-        if has_support:
-            support.append(row[-1])
-    arr = np.array(data)
+    bad = next((k for k, row in enumerate(rows[1:], start=2) if len(row) != len(header)), None)
+    if bad is not None:
+        raise JumperError(f"{path}: line {bad} has {len(rows[bad - 1])} fields, expected {len(header)}")
+    n_numeric = len(header) - 1 if has_support else len(header)
+    try:  # numpy's C parser on the already split rows' text; the loop below only names a bad line
+        arr = np.loadtxt(lines[1:], delimiter=",", usecols=range(n_numeric), ndmin=2)
+    except ValueError:
+        for line_no, row in enumerate(rows[1:], start=2):
+            try:
+                [float(x) for x in row[:n_numeric]]
+            except ValueError:
+                raise JumperError(f"{path}: line {line_no}: not a number in {row!r}") from None
+        raise
+    support = [row[-1] for row in rows[1:]] if has_support else []
     t = arr[:, 0]
     if np.any(np.diff(t) <= 0):
         k = int(np.argmax(np.diff(t) <= 0)) + 1

@@ -136,7 +136,12 @@ def run(out_dir, phases=("hop", "step", "jump"), rate=100.0, noise_mm=0.0, seed=
     sol.to_sto(out / "results.sto")
     summaries = [write_phase(sol, data, name, out / name) for name in phases]
     write_playback(model, sol, out / "playback.npz")
-    (out / "summary.md").write_text(summary_table(summaries), encoding="utf-8")
+    from jumper.synthesis.ranges import range_violations
+
+    violations = range_violations(model, data["q"], data["t"])
+    ranges = ["", "Joint angles of the synthetic motion outside the anatomical ranges (jumper.synthesis.ranges):", ""]
+    ranges += [f"- {line}" for line in violations] or ["- none"]
+    (out / "summary.md").write_text(summary_table(summaries) + "\n".join(ranges) + "\n", encoding="utf-8")
     return summaries, sol, data
 
 
