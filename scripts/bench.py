@@ -261,17 +261,22 @@ def scaling(png, largest, markdown=None):
     pm = model.pin_model
     data = pm.createData()
     sizes = [n for n in (100, 1000, 10_000, 100_000, 1_000_000) if n <= largest]
+    from jumper.export.peers import smooth_single_support
+    from jumper.model.kinematics import p_from_q, rigid_velocity_acceleration
+
     rows = []
     q, _, _, _, _ = motion(model, 100, seed=5)
     analyze_points(model, np.arange(100) / 200.0, synthetic_markers(model, q), np.full(100, "right"), synthetic=True)
     for n in sizes:
-        q, v, a, p, p_ddot = motion(model, n, seed=4)
+        # a smooth motion (the pipeline differentiates the markers: white noise would make every frame infeasible)
+        t, q, v, a = smooth_single_support(model, duration=n / 200.0, rate=200.0, seed=4)
+        p = p_from_q(model, q)
+        _, p_ddot = rigid_velocity_acceleration(model, q, v, a)
         t0 = time.perf_counter()
         for k in range(n):
             pin.rnea(pm, data, q[k], v[k], a[k])
         rnea = time.perf_counter() - t0
         det = _peak(lambda p=p, p_ddot=p_ddot: jumper.inverse_dynamics(model, p, p_ddot, "right", muscles=False))
-        t = np.arange(n) / 200.0
         pts = synthetic_markers(model, q)
         del v, a, p, p_ddot
         with tempfile.TemporaryDirectory() as tmp:
@@ -283,8 +288,11 @@ def scaling(png, largest, markdown=None):
                 return analyze_points(model, tt, points, support, synthetic=True)
 
             full = _peak(from_file)
-        assert np.nanmax(full[2].torque_balance_error()) < 1e-6  # muscles reproduce the torques in every frame
-        rows.append((n, rnea, det[0], det[1], full[0], full[1]))
+        ok = full[2].status == "ok"
+        assert np.max(full[2].torque_balance_error()[ok]) < 1e-6  # muscles reproduce the torques in every solved frame
+        flagged = {str(k): int(c) for k, c in zip(*np.unique(full[2].status[~ok], return_counts=True), strict=True)}
+        print(f"{n:>8} frames flagged: {flagged or 'none'}", flush=True)
+        rows.append((n, rnea, det[0], det[1], full[0], full[1], int((~ok).sum())))
         print(f"{n:>8} frames: rnea loop {rnea / n * 1e6:.2f}, determinate {det[0] / n * 1e6:.2f}, "
               f"pipeline from file {full[0] / n * 1e6:.2f} µs/frame; peak {det[1] / 1e6:.0f} / {full[1] / 1e6:.0f} MB",
               flush=True)
@@ -301,16 +309,16 @@ def scaling(png, largest, markdown=None):
     ax2.set_xlabel("frames")
     ax2.set_ylabel("peak traced memory [MB]")
     ax2.legend(fontsize=8)
-    fig.suptitle("jumper scaling (SYNTHETIC near-standing motion, one run per size)")
+    fig.suptitle("jumper scaling (SYNTHETIC slow single-support motion, 200 Hz, one run per size)")
     fig.tight_layout()
     fig.savefig(png, dpi=100)
     lines = ["", "## Scaling (`python scripts/bench.py --scaling docs/benchmarks_scaling.png`)", "",
              f"Machine: {platform.machine()}, Python {platform.python_version()}; one run per size; SYNTHETIC motion.",
              "", "| frames | rnea loop µs/frame | determinate µs/frame | ratio | peak MB | pipeline from file µs/frame | "
-             "ratio | peak MB |", "|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    for n, rn, dt, dm, ft, fm in rows:
+             "ratio | peak MB | flagged frames |", "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for n, rn, dt, dm, ft, fm, fl in rows:
         lines.append(f"| {int(n)} | {rn / n * 1e6:.2f} | {dt / n * 1e6:.2f} | {dt / rn:.2f} | {dm / 1e6:.0f} | "
-                     f"{ft / n * 1e6:.2f} | {ft / rn:.2f} | {fm / 1e6:.0f} |")
+                     f"{ft / n * 1e6:.2f} | {ft / rn:.2f} | {fm / 1e6:.0f} | {fl} |")
     lines += ["", "![scaling](benchmarks_scaling.png)", ""]
     text = "\n".join(lines)
     print(text)

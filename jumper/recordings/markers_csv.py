@@ -42,10 +42,9 @@ def read_markers_csv(path) -> tuple[np.ndarray, dict, np.ndarray | None, str]:
     comment = ""
     if lines and lines[0].startswith("#"):
         comment = lines.pop(0)[1:].strip()
-    rows = list(csv.reader(lines))
-    if len(rows) < 2:
+    if len(lines) < 2:
         raise JumperError(f"{path}: no data rows")
-    header = rows[0]
+    header = next(csv.reader(lines[:1]))
     if header[0] != "time":
         raise JumperError(f"{path}: first column must be 'time', got {header[0]!r}")
     has_support = header[-1] == "support"
@@ -53,20 +52,22 @@ def read_markers_csv(path) -> tuple[np.ndarray, dict, np.ndarray | None, str]:
     if len(coords) % 2 or any(not (a.endswith("_x") and b.endswith("_y") and a[:-2] == b[:-2])
                               for a, b in zip(coords[::2], coords[1::2], strict=True)):
         raise JumperError(f"{path}: columns must come in <point>_x, <point>_y pairs")
-    bad = next((k for k, row in enumerate(rows[1:], start=2) if len(row) != len(header)), None)
+    data = lines[1:]  # the text lines themselves: no per-field Python objects (10^6 rows stay cheap)
+    bad = next((k for k, line in enumerate(data, start=2) if line.count(",") != len(header) - 1), None)
     if bad is not None:
-        raise JumperError(f"{path}: line {bad} has {len(rows[bad - 1])} fields, expected {len(header)}")
+        raise JumperError(f"{path}: line {bad} has {data[bad - 2].count(',') + 1} fields, expected {len(header)}")
     n_numeric = len(header) - 1 if has_support else len(header)
-    try:  # numpy's C parser on the already split rows' text; the loop below only names a bad line
-        arr = np.loadtxt(lines[1:], delimiter=",", usecols=range(n_numeric), ndmin=2)
+    try:  # numpy's C parser; the loop below only names a bad line
+        arr = np.loadtxt(data, delimiter=",", usecols=range(n_numeric), ndmin=2)
     except ValueError:
-        for line_no, row in enumerate(rows[1:], start=2):
+        for line_no, line in enumerate(data, start=2):
+            row = line.split(",")
             try:
                 [float(x) for x in row[:n_numeric]]
             except ValueError:
                 raise JumperError(f"{path}: line {line_no}: not a number in {row!r}") from None
         raise
-    support = [row[-1] for row in rows[1:]] if has_support else []
+    support = [line.rsplit(",", 1)[1].strip() for line in data] if has_support else []
     t = arr[:, 0]
     if np.any(np.diff(t) <= 0):
         k = int(np.argmax(np.diff(t) <= 0)) + 1
