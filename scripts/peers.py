@@ -23,6 +23,7 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=200, help="frames of the slow motion (200 Hz)")
     parser.add_argument("--markdown", help="append the report to this file")
+    parser.add_argument("--convergence", type=float, default=1e-8, help="OpenSim StaticOptimization criterion")
     args = parser.parse_args(argv)
 
     import biorbd
@@ -42,7 +43,8 @@ def main(argv=None):
     ms = model.muscles
     lines = [f"## Side by side with OpenSim {opensim.__version__} and biorbd {biorbd.__version__}", "",
              f"Machine: {platform.processor() or platform.machine()}, Python {platform.python_version()}; "
-             f"one run (OpenSim's analyses are too slow to repeat here).", ""]
+             f"one run (OpenSim's analyses are too slow to repeat here); OpenSim convergence criterion {args.convergence:g}.",
+             ""]
     with tempfile.TemporaryDirectory() as tmp:
         t, q, v, a = smooth_single_support(model, duration=args.frames / 200.0, rate=200.0, seed=1)
         p = p_from_q(model, q)
@@ -55,7 +57,7 @@ def main(argv=None):
         scale = np.abs(Q).max()
         id_bi = np.abs(peers["biorbd"] - Q).max() / scale
         id_os = np.abs(peers["opensim"] - Q).max() / scale
-        r = static_optimization_side_by_side(model, t, q, v, a, "right", tmp)
+        r = static_optimization_side_by_side(model, t, q, v, a, "right", tmp, args.convergence)
 
     same = r["same_problem"]
     F_same = same.sigma * ms.areas
@@ -97,7 +99,9 @@ def main(argv=None):
             fh.write("\n" + text)
     # the physical agreements this report states
     assert id_bi < 1e-9 and id_os < 1e-9
-    assert f_rel < 1e-3 and cost_gain.min() > -1e-9
+    assert cost_gain.min() > -1e-9  # our cost is never above OpenSim's on its own problem
+    if args.convergence <= 1e-6:  # a tightly converged OpenSim lands on our forces
+        assert f_rel < 1e-3
     assert jr < 1.0
     return r
 

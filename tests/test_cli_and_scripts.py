@@ -64,7 +64,7 @@ def test_user_errors_exit_nonzero_without_traceback(tmp_path, capsys):
 def test_phase_script_runs_and_checks_its_residual(tmp_path):
     """scripts/phase2_step.py end to end (its own assertion is on the ground reaction against the truth)."""
     run = subprocess.run([sys.executable, str(ROOT / "scripts" / "phase2_step.py"), "--out", str(tmp_path)],
-                         capture_output=True, text=True, timeout=600)
+                         capture_output=True, encoding="utf-8", timeout=600)
     assert run.returncode == 0, run.stderr[-2000:]
     summary = json.loads((tmp_path / "step" / "summary.json").read_text(encoding="utf-8"))
     assert 2.5 <= summary["peak_vertical_bw"] <= 8.0
@@ -84,7 +84,7 @@ def test_phase_script_runs_and_checks_its_residual(tmp_path):
 
 def test_bench_quick_runs():
     run = subprocess.run([sys.executable, str(ROOT / "scripts" / "bench.py"), "--quick"], capture_output=True,
-                         text=True, timeout=600)
+                         encoding="utf-8", timeout=600)
     assert run.returncode == 0, run.stderr[-2000:]
     assert "ratio to rnea loop" in run.stdout
 
@@ -93,7 +93,7 @@ def test_bench_scaling_runs(tmp_path):
     """The scaling run on 10^2-10^3 frames: table and plot; it asserts the muscles reproduce the torques."""
     png = tmp_path / "scaling.png"
     run = subprocess.run([sys.executable, str(ROOT / "scripts" / "bench.py"), "--scaling", str(png), "--largest", "1000"],
-                         capture_output=True, text=True, timeout=600)
+                         capture_output=True, encoding="utf-8", timeout=600)
     assert run.returncode == 0, run.stderr[-2000:]
     assert "| 1000 |" in run.stdout and png.stat().st_size > 10_000
 

@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_ruff_is_clean():
-    ruff = subprocess.run([sys.executable, "-m", "ruff", "check", str(ROOT)], capture_output=True, text=True)
+    ruff = subprocess.run([sys.executable, "-m", "ruff", "check", str(ROOT)], capture_output=True, encoding="utf-8")
     assert ruff.returncode == 0, ruff.stdout + ruff.stderr
 
 
@@ -80,5 +80,5 @@ def test_modules_stay_readable():
 
 def test_mypy_is_clean():
     """Type-check configuration in pyproject.toml ([tool.mypy]), enforced here."""
-    run = subprocess.run([sys.executable, "-m", "mypy"], cwd=ROOT, capture_output=True, text=True)
+    run = subprocess.run([sys.executable, "-m", "mypy"], cwd=ROOT, capture_output=True, encoding="utf-8")
     assert run.returncode == 0, run.stdout[-3000:]

@@ -67,7 +67,7 @@ def build_static_optimization_model(model, side: str):
     return om, acts
 
 
-def run_opensim(model, t, q, ground_reaction, P, side: str, work_dir) -> dict:
+def run_opensim(model, t, q, ground_reaction, P, side: str, work_dir, convergence: float = CONVERGENCE) -> dict:
     """OpenSim StaticOptimization then JointReaction over the frames ``t`` (N,) of a ``side`` support.
 
     Parameters
@@ -78,6 +78,7 @@ def run_opensim(model, t, q, ground_reaction, P, side: str, work_dir) -> dict:
     P : (N, 2) contact point [m]
     side : "right" or "left", the supporting leg
     work_dir : directory for OpenSim's files and log
+    convergence : StaticOptimization's convergence criterion
 
     Returns
     -------
@@ -151,7 +152,7 @@ def run_opensim(model, t, q, ground_reaction, P, side: str, work_dir) -> dict:
     so.setName("StaticOptimization")
     so.setActivationExponent(3)
     so.setUseMusclePhysiology(False)
-    so.setConvergenceCriterion(CONVERGENCE)
+    so.setConvergenceCriterion(float(convergence))
     so.setMaxIterations(2000)
     so_seconds = tool("so", so)
     labels, data = _read_storage(work / "so_StaticOptimization_force.sto")

@@ -62,7 +62,7 @@ def smooth_single_support(model, duration: float = 1.0, rate: float = 200.0, see
     return t, q0 + amp * np.sin(arg), amp * w * np.cos(arg), -amp * w**2 * np.sin(arg)
 
 
-def static_optimization_side_by_side(model, t, q, v, a, side, work_dir) -> dict:
+def static_optimization_side_by_side(model, t, q, v, a, side, work_dir, convergence=1e-8) -> dict:
     """OpenSim's StaticOptimization and JointReaction beside ours on the same frames and ground reaction.
 
     Returns a dict with the exact torques ``tau`` (N, 3) and ground reaction ``ground_reaction`` (N, 3) (Pinocchio
@@ -87,7 +87,7 @@ def static_optimization_side_by_side(model, t, q, v, a, side, work_dir) -> dict:
     lam, tau_all = ground_truth(model, q, v, a, np.full(len(t), side))
     tau = tau_all[:, list(LEG_JOINTS[side])]
     P = point_kinematics(model, q, v, a, LEG_SEGMENTS[side][2], model.contact_xy[side])[0]
-    out = run_opensim(model, t, q, lam, P, side, work_dir)
+    out = run_opensim(model, t, q, lam, P, side, work_dir, convergence)
     R = opensim_moment_arms(model, q, side)
     tau_os = np.einsum("njm,nm->nj", R, out["forces"])
     t0 = time.perf_counter()
