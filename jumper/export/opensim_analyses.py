@@ -23,6 +23,7 @@ import numpy as np
 from jumper.export.biorbd_model import from_pinocchio_order
 from jumper.export.opensim_model import add_muscle_paths, build_opensim_model, coordinate_names
 from jumper.model.names import LEG_JOINTS
+from jumper.recordings.readers import read_mot
 
 CONVERGENCE = 1e-8  # OpenSim StaticOptimization convergence criterion (its default is 1e-4)
 
@@ -33,15 +34,6 @@ def _write_storage(path: Path, name: str, labels: list[str], t: np.ndarray, colu
              f"inDegrees={'yes' if in_degrees else 'no'}", "endheader", "\t".join(["time", *labels])]
     lines += ["\t".join(f"{x:.15g}" for x in (t[k], *columns[k])) for k in range(len(t))]
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-
-
-def _read_storage(path: Path) -> tuple[list[str], np.ndarray]:
-    """Column labels and data (rows, columns) of an OpenSim .sto file."""
-    text = path.read_text(encoding="utf-8").splitlines()
-    end = next(i for i, line in enumerate(text) if line.strip().lower() == "endheader")
-    labels = text[end + 1].split("\t")
-    data = np.array([[float(x) for x in line.split("\t")] for line in text[end + 2 :] if line.strip()])
-    return [s.strip() for s in labels], data
 
 
 def build_static_optimization_model(model, side: str):
@@ -155,8 +147,8 @@ def run_opensim(model, t, q, ground_reaction, P, side: str, work_dir, convergenc
     so.setConvergenceCriterion(float(convergence))
     so.setMaxIterations(2000)
     so_seconds = tool("so", so)
-    labels, data = _read_storage(work / "so_StaticOptimization_force.sto")
-    forces = np.column_stack([data[:, labels.index(f"{side}_{k}")] for k in model.muscles.keys])
+    times, so_columns = read_mot(work / "so_StaticOptimization_force.sto")
+    forces = np.column_stack([so_columns[f"{side}_{k}"] for k in model.muscles.keys])
 
     jr = osim.JointReaction()
     jr.setName("JointReaction")
@@ -173,14 +165,14 @@ def run_opensim(model, t, q, ground_reaction, P, side: str, work_dir, convergenc
     frame.append("ground")
     jr.setInFrame(frame)
     jr_seconds = tool("jr", jr)
-    labels, jdata = _read_storage(work / "jr_JointReaction_ReactionLoads.sto")
-    reactions = np.column_stack([jdata[:, labels.index(f"{j}_on_{model.segment_names[LEG_JOINTS[side][k] + 1]}_in_ground_{c}")]
+    _, jr_columns = read_mot(work / "jr_JointReaction_ReactionLoads.sto")
+    reactions = np.column_stack([jr_columns[f"{j}_on_{model.segment_names[LEG_JOINTS[side][k] + 1]}_in_ground_{c}"]
                                  for k, j in enumerate(joints) for c in ("fx", "fy")])
     osim.Logger.removeFileSink()
     failed = _failed_times(log_file)
-    return {"t": data[:, 0], "forces": forces, "reactions": reactions, "so_seconds": so_seconds,
+    return {"t": times, "forces": forces, "reactions": reactions, "so_seconds": so_seconds,
             "jr_seconds": jr_seconds, "model_file": model_file,
-            "opensim_failed": np.array([np.abs(failed - x).min() < 1e-9 if len(failed) else False for x in data[:, 0]])}
+            "opensim_failed": np.array([np.abs(failed - x).min() < 1e-9 if len(failed) else False for x in times])}
 
 
 def _failed_times(log_file: Path) -> np.ndarray:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Any
 
@@ -90,9 +91,7 @@ def static_optimization_side_by_side(model, t, q, v, a, side, work_dir, converge
     out = run_opensim(model, t, q, lam, P, side, work_dir, convergence)
     R = opensim_moment_arms(model, q, side)
     tau_os = np.einsum("njm,nm->nj", R, out["forces"])
-    t0 = time.perf_counter()
     same = static_optimization(R, tau_os, ms.areas, ms.stress_min, ms.stress_max)
-    same_seconds = time.perf_counter() - t0
     exact_on_opensim_geometry = static_optimization(R, tau, ms.areas, ms.stress_min, ms.stress_max)
     _, p_ddot = rigid_velocity_acceleration(model, q, v, a)
     F_seg, _ = segment_loads(model, p_ddot)
@@ -101,15 +100,17 @@ def static_optimization_side_by_side(model, t, q, v, a, side, work_dir, converge
     t0 = time.perf_counter()
     ours = analyze_leg(model, side, O, theta, tau, F_seg, lam[:, :2], wrapping="conditional")
     ours_seconds = time.perf_counter() - t0
-    geo = leg_muscle_geometry(model, O, theta, side, "conditional")
-    geo.ends[ms.keys.index("m9")] = leg_muscle_geometry(model, O, theta, side, "none").ends[ms.keys.index("m9")]
+    # our conditional geometry with the gluteus straight, as OpenSim leaves it
+    ends = list(ours.geometry.ends)
+    ends[ms.keys.index("m9")] = leg_muscle_geometry(model, O, theta, side, "none").ends[ms.keys.index("m9")]
+    geo = dataclasses.replace(ours.geometry, ends=ends)
     reactions = leg_joint_reactions(model, side, F_seg, lam[:, :2], geo.segment_forces(out["forces"]))
     return {"t": t, "tau": tau, "ground_reaction": lam, "forces": out["forces"], "reactions": out["reactions"],
             "moment_arms_opensim": R, "tau_opensim": tau_os, "same_problem": same, "ours": ours,
             "exact_on_opensim_geometry": exact_on_opensim_geometry,
             "reactions_from_opensim_forces": reactions, "opensim_failed": out["opensim_failed"],
             "opensim_so_seconds": out["so_seconds"],
-            "opensim_jr_seconds": out["jr_seconds"], "same_problem_seconds": same_seconds, "ours_seconds": ours_seconds}
+            "opensim_jr_seconds": out["jr_seconds"], "ours_seconds": ours_seconds}
 
 
 def cubic_objective(model, forces) -> np.ndarray:
