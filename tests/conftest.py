@@ -97,3 +97,34 @@ def planar_fext(model, pm, data, loads):
         n3 = np.array([0.0, 0.0, m_z]) + np.cross(np.r_[X, 0.0] - oMi.translation, f3)
         fext[jid] = fext[jid] + pin.Force(oMi.rotation.T @ f3, oMi.rotation.T @ n3)
     return fext
+
+
+def muscle_loaded_frames(model, side, state_seed, force_seed, n=3):
+    """Gentle frames on ``side`` with random muscle forces, their Eq. 20 reactions, and the loads that produce them.
+
+    Returns a namespace: q, v, a, sol (the determinate solution), theta, geo (muscle geometry), F_m (n, 9) [N]
+    (any forces: the identities tested do not need optimal ones), ours (n, 6) Eq. 20 reactions, and
+    loads(k): the ground wrench on the foot and every muscle span force of frame k, for :func:`planar_fext`.
+    """
+    from types import SimpleNamespace
+
+    from jumper.dynamics import determinate
+    from jumper.dynamics.joint_reactions import leg_joint_reactions
+    from jumper.dynamics.muscle_paths import leg_muscle_geometry
+    from jumper.model.kinematics import joint_and_com_positions, segment_angles
+
+    q, v, a, p, _, p_ddot = gentle_state(model, n, state_seed, side)
+    sol = jumper.inverse_dynamics(model, p, p_ddot, side)
+    theta = segment_angles(model, q)
+    O, _ = joint_and_com_positions(model, q[:, :2], theta)
+    geo = leg_muscle_geometry(model, O, theta, side)
+    F_m = np.random.default_rng(force_seed).uniform(100, 3000, size=(n, 9))
+    Fseg, _ = determinate.segment_loads(model, p_ddot)
+    ours = leg_joint_reactions(model, side, Fseg, sol.ground_reaction[:, :2], geo.segment_forces(F_m))
+    foot = {"right": 10, "left": 13}[side]
+
+    def loads(k):
+        out = [(foot, sol.contact_point[k], sol.ground_reaction[k, :2], sol.ground_reaction[k, 2])]
+        return out + [(seg, X[k], F_m[k, m] * u[k], 0.0) for m, ends in enumerate(geo.ends) for seg, X, u in ends]
+
+    return SimpleNamespace(q=q, v=v, a=a, sol=sol, theta=theta, geo=geo, F_m=F_m, ours=ours, loads=loads)

@@ -6,13 +6,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import gentle_state, planar_fext
-
-import jumper
-from jumper.dynamics import determinate
-from jumper.dynamics.joint_reactions import leg_joint_reactions
-from jumper.dynamics.muscle_paths import leg_muscle_geometry
-from jumper.model.kinematics import joint_and_com_positions, segment_angles
+from conftest import muscle_loaded_frames, planar_fext
 
 LEG = {"right": ("right_hip", "right_knee", "right_ankle"), "left": ("left_hip", "left_knee", "left_ankle")}
 
@@ -53,23 +47,14 @@ def _to_augmented(model, pm, x):
 
 @pytest.mark.parametrize("side", ["right", "left"])
 def test_prismatic_generalized_forces_are_eq20_reactions(model, side):
-    q, v, a, p, _, p_ddot = gentle_state(model, 3, 6, side)
-    sol = jumper.inverse_dynamics(model, p, p_ddot, side)
-    theta = segment_angles(model, q)
-    O, C = joint_and_com_positions(model, q[:, :2], theta)
-    geo = leg_muscle_geometry(model, O, theta, side)
-    F_m = np.random.default_rng(7).uniform(100, 3000, size=(3, 9))
-    Fseg, _ = determinate.segment_loads(model, p_ddot)
-    ours = leg_joint_reactions(model, side, Fseg, sol.ground_reaction[:, :2], geo.segment_forces(F_m))
+    f = muscle_loaded_frames(model, side, state_seed=6, force_seed=7)
+    q, v, a, theta, ours = f.q, f.v, f.a, f.theta, f.ours
     pm = augmented_model(model, side)
     data = pm.createData()
     for k in range(3):
         qa, va, aa = (_to_augmented(model, pm, x[k]) for x in (q, v, a))
         pin.forwardKinematics(pm, data, qa)
-        foot = {"right": 10, "left": 13}[side]
-        loads = [(foot, sol.contact_point[k], sol.ground_reaction[k, :2], sol.ground_reaction[k, 2])]
-        loads += [(seg, X[k], F_m[k, m] * u[k], 0.0) for m, ends in enumerate(geo.ends) for seg, X, u in ends]
-        fext = planar_fext(model, pm, data, loads)
+        fext = planar_fext(model, pm, data, f.loads(k))
         tau = pin.rnea(pm, data, qa, va, aa, fext)
         for jj, name in enumerate(LEG[side]):
             parent = model.parent[model.joint_names.index(name) + 1]

@@ -3,7 +3,7 @@
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import gentle_state, planar_fext
+from conftest import gentle_state, muscle_loaded_frames, planar_fext
 
 import jumper
 from jumper.dynamics import determinate
@@ -29,22 +29,13 @@ def test_without_muscles_equal_rigid_reactions_of_eq13(model, side):
 @pytest.mark.parametrize("side", ["right", "left"])
 def test_with_muscles_equal_pinocchio_joint_wrenches(model, side):
     """rnea with the ground wrench and the muscle span forces as fext: data.f of hip, knee, ankle = Eq. 20."""
-    q, v, a, p, _, p_ddot = gentle_state(model, 3, 2, side)
-    sol = jumper.inverse_dynamics(model, p, p_ddot, side)
-    theta = segment_angles(model, q)
-    O, C = joint_and_com_positions(model, q[:, :2], theta)
-    geo = leg_muscle_geometry(model, O, theta, side)
-    rng = np.random.default_rng(3)
-    F_m = rng.uniform(100, 3000, size=(3, 9))  # any muscle forces: the identity does not need optimal ones
-    Fseg, _ = determinate.segment_loads(model, p_ddot)
-    ours = leg_joint_reactions(model, side, Fseg, sol.ground_reaction[:, :2], geo.segment_forces(F_m))
+    f = muscle_loaded_frames(model, side, state_seed=2, force_seed=3)
+    q, v, a, ours = f.q, f.v, f.a, f.ours
     pm = model.pin_model
     data = pm.createData()
     for k in range(3):
-        loads = [(SEG[side][2], sol.contact_point[k], sol.ground_reaction[k, :2], sol.ground_reaction[k, 2])]
-        loads += [(seg, X[k], F_m[k, m] * u[k], 0.0) for m, ends in enumerate(geo.ends) for seg, X, u in ends]
         pin.forwardKinematics(pm, data, q[k])
-        fext = planar_fext(model, pm, data, loads)
+        fext = planar_fext(model, pm, data, f.loads(k))
         pin.rnea(pm, data, q[k], v[k], a[k], fext)
         pin.forwardKinematics(pm, data, q[k])  # data.f is in the joint frames: world rotation from oMi
         for jj, j in enumerate(LEG[side]):
