@@ -10,16 +10,23 @@ import numpy as np
 
 from jumper.errors import JumperError
 from jumper.recordings.base_points import base_points_to_p
-from jumper.recordings.filtering import butterworth, second_difference, smoothing_spline
+from jumper.recordings.filtering import butterworth, butterworth_chunks, second_difference, smoothing_spline
+
+
+def sampling_rate(t) -> float:
+    """Rate [Hz] of evenly spaced times t (N,) [s]; uneven spacing raises :class:`JumperError`."""
+    dt = np.diff(t)
+    # evenly spaced up to the rounding of the file's time column (1 ms: 60 Hz files store 0.017, 0.033, ...)
+    if np.any(np.abs(dt - dt.mean()) > max(1e-6 * dt.mean(), 1e-3)):
+        k = int(np.argmax(np.abs(dt - dt.mean())))
+        raise JumperError(f"samples must be evenly spaced in time (resample first): frames {k}-{k + 1} are "
+                          f"{dt[k]:.6g} s apart, the mean step is {dt.mean():.6g} s")
+    return 1.0 / dt.mean()
 
 
 def coordinates_from_points(model, t, points, cutoff=10.0, smoothing="butterworth"):
     """Smoothed p (N, 42) and p_ddot (N, 42) from base points {name: (N, 2)} sampled at times t [s]."""
-    dt = np.diff(t)
-    # evenly spaced up to the rounding of the file's time column (1 ms: 60 Hz files store 0.017, 0.033, ...)
-    if np.any(np.abs(dt - dt.mean()) > max(1e-6 * dt.mean(), 1e-3)):
-        raise JumperError("samples must be evenly spaced in time (resample first)")
-    rate = 1.0 / dt.mean()
+    rate = sampling_rate(t)
     p_raw, _ = base_points_to_p(model, points)
     if smoothing == "butterworth":
         p = butterworth(p_raw, rate, cutoff)
@@ -34,9 +41,43 @@ def coordinates_from_points(model, t, points, cutoff=10.0, smoothing="butterwort
 def analyze_points(model, t, points, support, cutoff=10.0, smoothing="butterworth", synthetic=False, **options):
     """Run the whole analysis on base points; ``support`` per frame. Returns an InverseDynamicsSolution."""
     import jumper
+    from jumper.pipeline import CHUNK, inverse_dynamics_chunks
 
+    if smoothing == "butterworth" and len(t) > CHUNK:  # long records: p, filter and solve window by window
+        chunks = butterworth_chunks(_WindowedCoordinates(model, points), sampling_rate(t), cutoff, CHUNK)
+        return inverse_dynamics_chunks(model, len(t), chunks, support, time=t, synthetic=synthetic, **options)
     p, p_ddot = coordinates_from_points(model, t, points, cutoff, smoothing)
     return jumper.inverse_dynamics(model, p, p_ddot, support, time=t, synthetic=synthetic, **options)
+
+
+class _WindowedCoordinates:
+    """Raw p (N, 42) of base points, computed window by window on slicing (``x[lo:hi]``, windows in order).
+
+    Each window's segment angles are unwrapped on their own, then shifted by the multiple of 2 pi that makes its
+    first frame continue the previous window (windows overlap), so the concatenation is the whole-record p.
+    Non-finite points are refused up front, naming the point and the frame.
+    """
+
+    def __init__(self, model, points):
+        self.model, self.points = model, points
+        for name, xy in points.items():
+            bad = ~np.isfinite(np.asarray(xy, dtype=float)).all(axis=1)
+            if bad.any():
+                raise JumperError(f"base point {name}: non-finite coordinate at frame {int(np.argmax(bad))}")
+        self.previous: tuple[int, np.ndarray] | None = None  # (first frame, angles) of the last window
+
+    def __len__(self):
+        return len(next(iter(self.points.values())))
+
+    def __getitem__(self, window: slice) -> np.ndarray:
+        lo, hi = window.start, window.stop
+        p, _ = base_points_to_p(self.model, {k: v[lo:hi] for k, v in self.points.items()}, first_frame=lo)
+        if self.previous is not None:
+            first, theta = self.previous
+            turns = np.round((theta[lo - first] - p[0, 2::3]) / (2 * np.pi))
+            p[:, 2::3] += 2 * np.pi * turns
+        self.previous = (lo, p[:, 2::3].copy())
+        return p
 
 
 def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, cutoff=10.0, out_dir=None):
@@ -119,7 +160,7 @@ def _double_support_muscles(model, sol, p_ddot, double, wrenches):
     from jumper.model.kinematics import point_position
     from jumper.model.names import LEG_JOINTS, LEG_SEGMENTS
 
-    O, theta = sol.extra["joint_positions"], sol.extra["theta"]  # the configuration the solution was computed on
+    O, theta = sol.configuration()  # the configuration the solution was computed on
     F_seg, _ = segment_loads(model, p_ddot)
     right_more = wrenches["right"][:, 1] >= wrenches["left"][:, 1]
     for side in ("right", "left"):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import fields
+
 import numpy as np
 
 from jumper.dynamics import determinate
@@ -14,8 +16,9 @@ from jumper.model.names import LEG_JOINTS, SUPPORTS
 from jumper.results import InverseDynamicsSolution
 
 FORMULATIONS = ("projected", "full")
-CHUNK = 50_000
-"""Frames processed at once: longer inputs are cut into chunks so that working memory stays bounded."""
+CHUNK = 10_000
+"""Frames processed at once: longer inputs are cut into chunks (solved on several threads) so that working memory
+stays bounded; 10^4 frames already amortize the per-call overhead (measured: 5 000 to 50 000 cost the same)."""
 
 
 def support_codes(support, n: int) -> np.ndarray:
@@ -77,8 +80,10 @@ def inverse_dynamics(model, p, p_ddot, support, *, formulation="projected", musc
     n = p.shape[0]
     codes = support_codes(support, n)
     if n > CHUNK:
-        return _chunked(model, p, p_ddot, codes, time, formulation=formulation, muscles=muscles, criterion=criterion,
-                        wrapping=wrapping, reserve_weight=reserve_weight, synthetic=synthetic)
+        parts = ((s, min(s + CHUNK, n), p[s : s + CHUNK], p_ddot[s : s + CHUNK]) for s in range(0, n, CHUNK))
+        return inverse_dynamics_chunks(model, n, parts, np.array(SUPPORTS)[codes], time=time, formulation=formulation,
+                                       muscles=muscles, criterion=criterion, wrapping=wrapping,
+                                       reserve_weight=reserve_weight, synthetic=synthetic)
     det = determinate.projected(model, p, p_ddot, codes) if formulation == "projected" else \
         determinate.full(model, p, p_ddot, codes)
 
@@ -121,7 +126,7 @@ def inverse_dynamics(model, p, p_ddot, support, *, formulation="projected", musc
         muscle_forces=forces,
         moment_arms=arms,
         joint_reactions=reactions,
-        status=status.astype("U48"),  # room for the longest status text (no silent truncation)
+        status=status,  # object array of str: no width to truncate a longer status written later
         contact_point=det.contact_point,
         q=det.q,
         constraint_violation=det.constraint_violation,
@@ -132,38 +137,60 @@ def inverse_dynamics(model, p, p_ddot, support, *, formulation="projected", musc
         optimality=optimality,
         formulation=formulation,
         synthetic=synthetic,
-        extra={"joint_positions": det.joint_positions, "theta": det.theta, "Q": det.Q},
     )
 
 
-def _chunked(model, p, p_ddot, codes, time, **options) -> InverseDynamicsSolution:
-    """Run :func:`inverse_dynamics` chunk by chunk (every frame is independent) into preallocated results."""
-    import sys
-    from dataclasses import fields
+def inverse_dynamics_chunks(model, n: int, chunks, support, *, time=None, workers: int | None = None,
+                            **options) -> InverseDynamicsSolution:
+    """:func:`inverse_dynamics` of N frames given chunk by chunk, into preallocated results.
 
-    labels = np.array(SUPPORTS, dtype=object)[codes]
-    n = len(p)
+    ``chunks`` yields (start, stop, p[start:stop], p_ddot[start:stop]) covering 0..N in order (e.g.
+    :func:`jumper.recordings.filtering.butterworth_chunks`). Every frame is independent, so the result equals one
+    call on the whole arrays; ``workers`` threads (default: the machine's cores, at most 4) solve chunks side by
+    side (the work is vectorized numpy, which releases the GIL) with at most ``workers`` chunks alive at a time.
+    """
+    import os
+    import sys
+    from collections import deque
+    from concurrent.futures import ThreadPoolExecutor
+
+    labels = np.array(SUPPORTS, dtype=object)[support_codes(support, n)]
+    workers = workers or min(os.cpu_count() or 1, 4)
     joined: dict = {}
-    for start in range(0, n, CHUNK):
-        if sys.stderr.isatty():  # a progress line on long inputs, only for a person watching
-            print(f"\rjumper: frames {start}/{n}", end="", file=sys.stderr, flush=True)
-        stop = min(start + CHUNK, n)
-        part = inverse_dynamics(model, p[start:stop], p_ddot[start:stop], list(labels[start:stop]),
-                                time=None if time is None else np.asarray(time)[start:stop], **options)
+    done = 0
+
+    def solve(start, stop, p_part, p_ddot_part):
+        try:
+            return start, stop, inverse_dynamics(model, p_part, p_ddot_part, list(labels[start:stop]),
+                                                 time=None if time is None else np.asarray(time)[start:stop],
+                                                 **options)
+        except JumperError as exc:  # frame numbers in the message count from the chunk's first frame
+            raise JumperError(f"chunk of frames {start}-{stop - 1} (frame numbers below count from {start}): "
+                              f"{exc}") from None
+
+    def store(start, stop, part):
         for f in fields(InverseDynamicsSolution):
             value = getattr(part, f.name)
             if isinstance(value, np.ndarray):
                 if start == 0:
                     joined[f.name] = np.empty((n, *value.shape[1:]), dtype=value.dtype)
                 joined[f.name][start:stop] = value
-            elif f.name == "extra":
-                for key, arr in value.items():
-                    if start == 0:
-                        joined.setdefault("extra", {})[key] = np.empty((n, *arr.shape[1:]), dtype=arr.dtype)
-                    joined["extra"][key][start:stop] = arr
-            elif start == 0:
+            elif start == 0 and f.name != "extra":
                 joined[f.name] = value
-        del part
-    if sys.stderr.isatty():
-        print(f"\rjumper: frames {n}/{n}", file=sys.stderr)
+        if sys.stderr.isatty():  # a progress line on long inputs, only for a person watching
+            print(f"\rjumper: frames {stop}/{n}", end="" if stop < n else "\n", file=sys.stderr, flush=True)
+
+    with ThreadPoolExecutor(workers) as pool:
+        pending: deque = deque()
+        for start, stop, p_part, p_ddot_part in chunks:
+            if start != done:
+                raise JumperError(f"chunks must cover the frames in order: expected frame {done}, got {start}")
+            done = stop
+            pending.append(pool.submit(solve, start, stop, p_part, p_ddot_part))
+            if len(pending) >= workers:
+                store(*pending.popleft().result())
+        while pending:
+            store(*pending.popleft().result())
+    if done != n:
+        raise JumperError(f"chunks covered {done} of {n} frames")
     return InverseDynamicsSolution(**joined)

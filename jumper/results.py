@@ -26,7 +26,9 @@ class InverseDynamicsSolution:
     moment_arms : (N, 3, 9) [m] supporting hip, knee, ankle (+Z); ``moment_arms @ F`` = supporting-leg torques
     joint_reactions : (N, 6) [N] supporting hip x, y, knee x, y, ankle x, y, muscles included (force of the
         proximal on the distal segment)
-    status : (N,) str, per-frame status: "ok", "flight", or why the muscle problem failed
+    status : (N,) object array of str, per-frame status: "ok", "flight", or why the muscle problem failed
+        (object, not fixed-width text: a longer status written later is never truncated, and 10^6 frames cost
+        8 MB of pointers to a handful of shared strings)
     """
 
     model: Any
@@ -58,6 +60,18 @@ class InverseDynamicsSolution:
                   if isinstance(getattr(self, f.name), np.ndarray)}
         sliced["extra"] = {k: v[rows] for k, v in self.extra.items()}
         return replace(self, **sliced)
+
+    def configuration(self) -> tuple[np.ndarray, np.ndarray]:
+        """Joint positions O (N, 14, 2) [m] and segment angles theta (N, 14) [rad] of the solved configuration ``q``.
+
+        Recomputed from ``q`` (the same arithmetic the solver used, so bit-identical) rather than stored: that
+        keeps the solution at ~0.8 KB per frame.
+        """
+        from jumper.model.kinematics import joint_and_com_positions, segment_angles
+
+        theta = segment_angles(self.model, self.q)
+        O, _ = joint_and_com_positions(self.model, self.q[:, :2], theta)
+        return O, theta
 
     @property
     def n_frames(self) -> int:

@@ -54,10 +54,12 @@ def distal_points(model) -> np.ndarray:
     return out
 
 
-def base_points_to_p(model, points: dict[str, np.ndarray], scale_com: bool = True) -> tuple[np.ndarray, np.ndarray]:
+def base_points_to_p(model, points: dict[str, np.ndarray], scale_com: bool = True,
+                     first_frame: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Absolute coordinates p (N, 42) from base-point trajectories {name: (N, 2)} [m].
 
-    Returns p and the measured/model length ratio (N, 14) of every segment.
+    Returns p and the measured/model length ratio (N, 14) of every segment. ``first_frame`` is the frame number
+    of the first row, used in error messages (a window of a longer record).
     """
     missing = [n for n in BASE_POINTS if n not in points]
     if missing:
@@ -74,7 +76,7 @@ def base_points_to_p(model, points: dict[str, np.ndarray], scale_com: bool = Tru
         d = b - a
         length = np.linalg.norm(d, axis=1)
         if np.any(length < 1e-6):
-            f = int(np.argmax(length < 1e-6))
+            f = first_frame + int(np.argmax(length < 1e-6))
             raise JumperError(f"frame {f}: base points of segment {model.segment_names[i]} coincide")
         theta = np.unwrap(np.arctan2(d[:, 1], d[:, 0]) - offset[i])
         s = length / model_len[i] if scale_com else np.ones(n)

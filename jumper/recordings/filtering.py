@@ -4,6 +4,9 @@
   forward and backward (``scipy.signal.filtfilt``; the effective response is then 4th order with the cut-off
   attenuated to -6 dB). Edges: the signal is extended by odd reflection about its end values over
   ``3 * max(len(a), len(b))`` samples (filtfilt's ``padtype="odd"``), which preserves the end value and slope.
+* :func:`butterworth_chunks` - the same filter and Eq. 21 on a long record, window by window: each window reaches
+  ``settling_samples`` past its chunk on both sides, so the chunk equals the whole-record result to ~1e-14 of the
+  signal (the start-up transient of a window decays as r^k, r the largest pole radius) while memory stays bounded.
 * :func:`second_difference` - Eq. 21, central second differences; the first and last samples use the second-order
   one-sided formula, so no frame is dropped.
 * :func:`smoothing_spline` - an alternative: cubic smoothing splines with a roughness penalty chosen by generalized
@@ -29,6 +32,36 @@ def butterworth(x: np.ndarray, rate: float, cutoff: float = 10.0, order: int = 2
     if len(x) <= pad:
         raise JumperError(f"{len(x)} samples are too few to filter (need more than {pad})")
     return filtfilt(b, a, x, axis=0, padtype="odd", padlen=pad)
+
+
+def settling_samples(rate: float, cutoff: float = 10.0, order: int = 2, tolerance: float = 1e-15) -> int:
+    """Return the samples after which a start-up transient of the filter has decayed below ``tolerance``.
+
+    That is log(tol) / log(r), r the largest pole radius of the digital Butterworth filter (0.80 at 10 Hz and
+    200 Hz: 155 samples).
+    """
+    from scipy.signal import butter
+
+    _, a = butter(order, cutoff / (rate / 2))
+    r = float(np.abs(np.roots(a)).max())
+    return int(np.ceil(np.log(tolerance) / np.log(r)))
+
+
+def butterworth_chunks(x: np.ndarray, rate: float, cutoff: float = 10.0, chunk: int = 50_000, order: int = 2):
+    """Yield (start, stop, x_filtered[start:stop], x_ddot[start:stop]) over a long record x (N, ...).
+
+    ``x_filtered`` is :func:`butterworth` of the whole record and ``x_ddot`` its :func:`second_difference`, both
+    computed on windows [start - m, stop + m) with m = :func:`settling_samples` + 1 (clipped at the record's ends,
+    where the window then meets the same edge padding as the whole-record filter).
+    """
+    n = len(x)
+    m = settling_samples(rate, cutoff, order) + 1
+    for start in range(0, n, chunk):
+        stop = min(start + chunk, n)
+        lo, hi = max(start - m, 0), min(stop + m, n)
+        window = butterworth(x[lo:hi], rate, cutoff, order)
+        accel = second_difference(window, 1.0 / rate)
+        yield start, stop, window[start - lo : stop - lo], accel[start - lo : stop - lo]
 
 
 def second_difference(x: np.ndarray, dt: float) -> np.ndarray:

@@ -150,7 +150,7 @@ def write_playback(model, sol, path):
     from jumper.model.names import LEG_JOINTS
     from jumper.recordings.base_points import distal_points
 
-    O, theta = sol.extra["joint_positions"], sol.extra["theta"]
+    O, theta = sol.configuration()
     points = np.full((sol.n_frames, 3, 2), np.nan)
     for side in ("right", "left"):
         rows = sol.support == side

@@ -1,0 +1,162 @@
+"""Long records: the marker CSV read block by block, the filter window by window, the solve chunk by chunk.
+
+Each chunked path must equal the whole-record computation (the chunk size is monkeypatched small so that the
+seams fall inside a short seeded test record) and must name the right line or frame when the input is bad.
+"""
+
+import numpy as np
+import pytest
+
+import jumper
+from jumper.recordings import markers_csv
+from jumper.recordings.filtering import butterworth, butterworth_chunks, second_difference, settling_samples
+
+
+@pytest.fixture(scope="module")
+def record(model):
+    """A SYNTHETIC smooth single-support motion, 400 frames at 200 Hz, as base points."""
+    from jumper.export.peers import smooth_single_support
+    from jumper.synthesis.truth import synthetic_markers
+
+    t, q, _, _ = smooth_single_support(model, duration=2.0, rate=200.0, seed=11)
+    return t, synthetic_markers(model, q)
+
+
+@pytest.mark.parametrize(
+    "rate, chunk",
+    [
+        (60.0, 37),  # the slowest rate we read (r = 0.49): short settling window
+        (200.0, 50),  # the synthetic data's rate; 8 seams
+        (1000.0, 900),  # r = 0.957: the window reaches 727 samples past the chunk on each side
+        (200.0, 1000),  # one chunk longer than the record: the whole-record filter itself
+    ],
+)
+def test_windowed_filter_equals_the_whole_record(rate, chunk):
+    rng = np.random.default_rng(3)
+    n = 2000
+    # a drifting, noisy signal: a large value far from zero and white noise excite the filter's transients most
+    x = np.cumsum(rng.normal(size=(n, 3)), axis=0) + 10.0 + rng.normal(scale=0.5, size=(n, 3))
+    f = butterworth(x, rate)
+    a = second_difference(f, 1.0 / rate)
+    covered = 0
+    for start, stop, f_part, a_part in butterworth_chunks(x, rate, chunk=chunk):
+        assert start == covered
+        covered = stop
+        # 1e-12 of the signal: the transient bound is 1e-15 (settling_samples); the rest is round-off of filtfilt
+        assert np.abs(f_part - f[start:stop]).max() <= 1e-12 * np.abs(x).max()
+        # the second difference multiplies round-off by 4 rate^2
+        assert np.abs(a_part - a[start:stop]).max() <= 4e-12 * np.abs(x).max() * rate**2
+    assert covered == n
+
+
+@pytest.mark.parametrize(
+    "rate, samples",
+    [
+        (200.0, 156),  # |z| = 0.80084: 34.539 / 0.22210 = 155.5
+        (100.0, 79),  # |z| = 0.64250: 34.539 / 0.44240 = 78.1
+        (1000.0, 778),  # |z| = 0.95654: 34.539 / 0.044435 = 777.3
+    ],
+)
+def test_settling_samples(rate, samples):
+    """ceil(log(1e-15) / log|z|), |z| by hand: analog poles wc e^(+-3i pi/4), wc prewarped 2 fs tan(pi fc / fs),
+    bilinear z = (1 + s / 2fs) / (1 - s / 2fs); fc = 10 Hz."""
+    assert settling_samples(rate) == samples
+
+
+def test_chunked_analysis_equals_the_whole_record(model, record, monkeypatch):
+    """analyze_points on 400 frames in chunks of 64 (window margin 157 samples) equals one call on all frames."""
+    import jumper.pipeline as pipeline
+    from jumper.analysis import analyze_points
+
+    t, points = record
+    support = np.full(len(t), "right")
+    whole = analyze_points(model, t, points, support, synthetic=True)
+    monkeypatch.setattr(pipeline, "CHUNK", 64)
+    parts = analyze_points(model, t, points, support, synthetic=True)
+    for name in ("ground_reaction", "joint_torques", "muscle_forces", "joint_reactions", "q", "time"):
+        # the accelerations carry the filter's round-off times rate^2; forces [N] and torques [N m] agree to 1e-6
+        assert np.allclose(getattr(whole, name), getattr(parts, name), rtol=0, atol=1e-6, equal_nan=True), name
+    assert list(parts.status) == list(whole.status) and parts.synthetic
+
+
+def test_chunked_analysis_of_a_somersault_keeps_angles_continuous(model, record, monkeypatch):
+    """Two full turns in flight: every segment angle crosses +-pi at several seams; the windows stay continuous."""
+    import jumper.pipeline as pipeline
+    from jumper.analysis import analyze_points
+    from jumper.export.peers import smooth_single_support
+    from jumper.synthesis.truth import synthetic_markers
+
+    t, q, _, _ = smooth_single_support(model, duration=2.0, rate=200.0, seed=11)
+    q[:, 2] += np.linspace(0.0, 4 * np.pi, len(t))  # SYNTHETIC: rotate the whole body through two turns
+    points = synthetic_markers(model, q)
+    whole = analyze_points(model, t, points, "flight", synthetic=True)
+    monkeypatch.setattr(pipeline, "CHUNK", 64)
+    parts = analyze_points(model, t, points, "flight", synthetic=True)
+    assert np.abs(np.diff(parts.q[:, 2])).max() < 0.1  # no 2 pi jump in the base angle [rad per frame]
+    assert np.abs(parts.q - whole.q).max() < 1e-9
+    assert np.abs(parts.residual - whole.residual).max() < 1e-6  # [N, N m]: accelerations carry filter round-off
+
+
+def test_non_finite_points_are_named(model, record, monkeypatch):
+    import jumper.pipeline as pipeline
+    from jumper.analysis import analyze_points
+
+    t, points = record
+    points = {k: v.copy() for k, v in points.items()}
+    points["left_knee"][123, 1] = np.nan
+    monkeypatch.setattr(pipeline, "CHUNK", 64)
+    with pytest.raises(jumper.JumperError, match="base point left_knee: non-finite coordinate at frame 123"):
+        analyze_points(model, t, points, "right")
+
+
+def test_status_text_is_never_truncated(model, record):
+    """A status written after the solve (e.g. the double-support text of ``jumper analyze``) is kept whole."""
+    from jumper.analysis import analyze_points
+
+    t, points = record
+    sol = analyze_points(model, t[:50], {k: v[:50] for k, v in points.items()}, "right")
+    text = "indeterminate: double support, no plates, and a much longer explanation"
+    sol.status[3] = text
+    assert sol.status[3] == text and sol.status[0] == "ok"
+
+
+def test_configuration_recomputed_from_q(model, record):
+    """sol.configuration() gives the hinge positions the solver used: the supporting ankle-to-P matches P."""
+    from jumper.analysis import analyze_points
+    from jumper.model.kinematics import point_position
+
+    t, points = record
+    sol = analyze_points(model, t[:50], {k: v[:50] for k, v in points.items()}, "right")
+    O, theta = sol.configuration()
+    assert O.shape == (50, 14, 2) and theta.shape == (50, 14)
+    P = point_position(model, O, theta, 10, model.contact_xy["right"])
+    assert np.abs(P - sol.contact_point).max() < 1e-12
+
+
+def test_csv_round_trip_across_blocks(model, record, tmp_path, monkeypatch):
+    t, points = record
+    path = markers_csv.write_markers_csv(tmp_path / "m.csv", t, points, np.full(len(t), "right"), "SYNTHETIC test")
+    monkeypatch.setattr(markers_csv, "BLOCK", 7)  # 58 blocks, the last one short
+    t2, points2, support, comment = markers_csv.read_markers_csv(path)
+    assert np.abs(t2 - t).max() < 1e-6 and comment == "SYNTHETIC test" and list(support) == ["right"] * len(t)
+    assert max(np.abs(points2[k] - points[k]).max() for k in points) < 1e-7  # written with 7 decimals [m]
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("", "first column must be 'time'"),  # empty file
+        ("# SYNTHETIC\ntime,a_x,a_y\n", "no data rows"),  # header only
+        ("t,a_x,a_y\n0,1,2\n", "first column must be 'time', got 't'"),  # wrong first column
+        ("time,a_x,b_y\n0,1,2\n", "pairs"),  # unpaired coordinates
+        ("time,a_x,a_y\n0,1,2\n1,1,2\n2,1,2\n3,1\n", "line 5 has 2 fields, expected 3"),  # short row in block 2
+        ("# c\ntime,a_x,a_y\n0,1,2\n1,1,2\n2,1,2\n3,x,2\n", "line 6: not a number"),  # text in block 2
+        ("time,a_x,a_y\n0,1,2\n1,1,2\n1,1,2\n", "time does not increase at row 3"),  # repeated time
+    ],
+)
+def test_csv_errors_name_the_line(tmp_path, monkeypatch, text, message):
+    monkeypatch.setattr(markers_csv, "BLOCK", 3)
+    path = tmp_path / "bad.csv"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(jumper.JumperError, match=message):
+        markers_csv.read_markers_csv(path)
