@@ -80,6 +80,11 @@ def test_phase_script_runs_and_checks_its_residual(tmp_path):
     text = (tmp_path / "summary.md").read_text(encoding="utf-8")
     assert "outside the anatomical ranges" in text
     assert all(f"- {line}" in text for line in range_violations(model, data["q"], data["t"]))
+    # so are the contact-geometry failures (heel under the runway, P sliding, centre of pressure off the foot)
+    from jumper.synthesis.contact_checks import contact_report
+
+    feet = contact_report(model, data["q"], data["support"], data["truth_ground_reaction"], data["t"])
+    assert "Contact geometry" in text and all(f"- {line}" in text for line in feet)
 
 
 def test_bench_quick_runs():

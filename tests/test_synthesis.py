@@ -134,3 +134,57 @@ def test_anatomical_range_report(model, joint, hinge, degrees, flagged):
     else:
         assert len(lines) == 1 and lines[0].startswith(flagged) and "at frame 0" in lines[0]
 
+
+
+@pytest.fixture(scope="module")
+def planted(model):
+    """The upright posture standing on the right foot, P at the origin, sole level: 5 frames (hand-built)."""
+    from jumper.model.kinematics import q_from_p
+    from jumper.model.postures import p_from_angles, standing_angles
+    from jumper.synthesis.contact_checks import foot_landmarks
+
+    q, _ = q_from_p(model, p_from_angles(model, standing_angles(model)))
+    q = np.repeat(q, 5, axis=0)
+    q[:, :2] -= foot_landmarks(model, q[:1], "right")["P"]
+    return q
+
+
+def _rotated_about_P(model, q, alpha):
+    """q turned by alpha [rad] (+Z, counter-clockwise: toe up) about the right foot's P at the origin."""
+    out = q.copy()
+    c, s = np.cos(alpha), np.sin(alpha)
+    out[:, 0], out[:, 1] = c * q[:, 0] - s * q[:, 1], s * q[:, 0] + c * q[:, 1]
+    out[:, 2] += alpha
+    return out
+
+
+@pytest.mark.parametrize(
+    "alpha_deg, slide, cop, expected",
+    [
+        (0.0, 0.0, -0.10, []),  # planted, level sole, COP 10 cm behind P: physical, nothing to report
+        # toe up by 10 deg about P: the heel (|P - heel| = 0.2099 m along the sole) sinks 0.2099 sin 10 = 36 mm
+        (10.0, 0.0, -0.10, ["heel 36 mm below the runway"]),
+        (-10.0, 0.0, -0.10, []),  # toe down (heel off): the heel rises, nothing to report
+        (0.0, 0.25, -0.10, ["P slides 250 mm"]),  # the whole body carried 0.25 m forward over the contact
+        (0.0, 0.0, 0.50, ["centre of pressure off the foot in 5 of 5"]),  # COP 0.5 m ahead of P: beyond the toe
+        (0.0, 0.0, -0.30, ["centre of pressure off the foot in 5 of 5"]),  # 0.3 m behind P: beyond the heel
+    ],
+)
+def test_contact_report_hand_cases(model, planted, alpha_deg, slide, cop, expected):
+    from jumper.synthesis.contact_checks import contact_report
+
+    q = _rotated_about_P(model, planted, np.radians(alpha_deg))
+    q[:, 0] += np.linspace(0.0, slide, len(q))
+    R_y = 3 * model.weight
+    lam = np.tile([0.0, R_y, cop * R_y], (len(q), 1))  # M_P = (x_COP - x_P) R_y
+    lines = contact_report(model, q, ["right"] * len(q), lam)
+    assert len(lines) == len(expected)
+    for line, text in zip(lines, expected, strict=True):
+        assert text in line and line.startswith("contact 1 (right, frame 0 to frame 4)")
+
+
+def test_contacts_are_runs_of_one_foot():
+    from jumper.synthesis.contact_checks import contacts
+
+    support = ["flight", "right", "right", "flight", "left", "left", "left", "right"]
+    assert contacts(support) == [("right", 1, 3), ("left", 4, 7), ("right", 7, 8)]

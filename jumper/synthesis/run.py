@@ -141,6 +141,12 @@ def run(out_dir, phases=("hop", "step", "jump"), rate=100.0, noise_mm=0.0, seed=
     violations = range_violations(model, data["q"], data["t"])
     ranges = ["", "Joint angles of the synthetic motion outside the anatomical ranges (jumper.synthesis.ranges):", ""]
     ranges += [f"- {line}" for line in violations] or ["- none"]
+    from jumper.synthesis.contact_checks import contact_report
+
+    feet = contact_report(model, data["q"], data["support"], data["truth_ground_reaction"], data["t"])
+    ranges += ["", "Contact geometry of the synthetic motion (jumper.synthesis.contact_checks: heel below the runway, "
+               "P sliding, centre of pressure off the foot):", ""]
+    ranges += [f"- {line}" for line in feet] or ["- none"]
     (out / "summary.md").write_text(summary_table(summaries) + "\n".join(ranges) + "\n", encoding="utf-8")
     return summaries, sol, data
 

@@ -17,6 +17,12 @@ The keyframes that make the phases meet are solved, not guessed:
 
 The whole motion is therefore C2, and its ground truth (ground reaction, joint torques) comes from Pinocchio's
 RNEA on the exact (q, v, a).
+
+Known limits (reported on every run by :mod:`jumper.synthesis.contact_checks` and :mod:`jumper.synthesis.ranges`):
+the contacts' centre of pressure leaves the foot (a large free moment M_P), the foot turns toe-up about P so the
+heel sinks up to 12 cm under the runway, P slides 0.3-0.44 m before it rests, and the stance ankles reach 61-63 deg
+of dorsiflexion. The prescribed centre-of-mass path travels ~1.3 m over a ball of the foot that the model's leg
+reaches only ~1.1 m from; see the notes on issue 5 for the redesigns tried.
 """
 
 from __future__ import annotations

@@ -1,0 +1,81 @@
+"""Contact geometry of a motion: where the supporting foot and its ground reaction stop being physical.
+
+Three checks per contact (a run of frames with the same supporting foot), reported rather than enforced:
+
+* the heel below the runway: the heel landmark's height y_heel < -1 mm (the foot rotated toe-up about P);
+* P sliding: the horizontal travel of P during the contact (a planted foot does not slide);
+* the centre of pressure off the foot: the ground reaction reduced to P (R_x, R_y, M_P; Blajer 2013 Sect. 2)
+  acts on the runway at x_COP = x_P + M_P / R_y, which must lie between the heel and the toe landmarks'
+  horizontal positions (checked where R_y > 0.1 body weights, so that the ratio means something).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from jumper.model.kinematics import joint_and_com_positions, point_position, segment_angles
+from jumper.model.names import LEG_SEGMENTS
+
+HEEL_TOLERANCE = 1e-3
+"""Heel depth [m] below which the heel counts as under the runway (1 mm: well above round-off)."""
+
+
+def contacts(support: np.ndarray) -> list[tuple[str, int, int]]:
+    """Return the runs (side, first frame, stop frame) of consecutive frames on the same supporting foot."""
+    support = np.asarray(support)
+    runs, start = [], 0
+    for k in range(1, len(support) + 1):
+        if k == len(support) or support[k] != support[start]:
+            if support[start] in ("right", "left"):
+                runs.append((str(support[start]), start, k))
+            start = k
+    return runs
+
+
+def foot_landmarks(model, q: np.ndarray, side: str) -> dict[str, np.ndarray]:
+    """World positions (N, 2) [m] of the ``side`` foot's P, heel and toe landmarks for q (N, 16)."""
+    theta = segment_angles(model, q)
+    O, _ = joint_and_com_positions(model, q[:, :2], theta)
+    foot = LEG_SEGMENTS[side][2]
+    return {name: point_position(model, O, theta, foot, xy)
+            for name, xy in (("P", model.contact_xy[side]), ("heel", model.heel_xy[side]),
+                             ("toe", model.toe_xy[side]))}
+
+
+def contact_report(model, q: np.ndarray, support, ground_reaction: np.ndarray | None = None,
+                   t: np.ndarray | None = None) -> list[str]:
+    """One line per contact and failed check (see the module docstring); an empty list when all hold.
+
+    Parameters
+    ----------
+    q : (N, 16) configurations; support : (N,) "flight" | "right" | "left"
+    ground_reaction : (N, 3) R_x, R_y [N], M_P [N m] at P, optional (the COP check needs it)
+    t : (N,) times [s], optional (lines then give times instead of frames)
+    """
+    lines = []
+    q = np.atleast_2d(q)
+    for n, (side, a, b) in enumerate(contacts(support), start=1):
+        where = (lambda k: f"t = {t[k]:.3f} s") if t is not None else (lambda k: f"frame {k}")
+        marks = foot_landmarks(model, q[a:b], side)
+        label = f"contact {n} ({side}, {where(a)} to {where(b - 1)})"
+        heel_y = marks["heel"][:, 1]
+        below = heel_y < -HEEL_TOLERANCE
+        if below.any():
+            k = int(np.argmin(heel_y))
+            lines.append(f"{label}: heel {-heel_y[k] * 1e3:.0f} mm below the runway at {where(a + k)} "
+                         f"({int(below.sum())} of {b - a} frames)")
+        slide = float(np.ptp(marks["P"][:, 0]))
+        if slide > HEEL_TOLERANCE:
+            lines.append(f"{label}: P slides {slide * 1e3:.0f} mm along the runway")
+        if ground_reaction is not None:
+            R_y, M_P = ground_reaction[a:b, 1], ground_reaction[a:b, 2]
+            loaded = R_y > 0.1 * model.weight
+            offset = np.where(loaded, M_P / np.where(loaded, R_y, 1.0), 0.0)  # x_COP - x_P [m]
+            back = marks["heel"][:, 0] - marks["P"][:, 0]
+            front = marks["toe"][:, 0] - marks["P"][:, 0]
+            off = loaded & ((offset < np.minimum(back, front)) | (offset > np.maximum(back, front)))
+            if off.any():
+                lines.append(f"{label}: centre of pressure off the foot in {int(off.sum())} of {int(loaded.sum())} "
+                             f"loaded frames (x_COP - x_P from {offset[loaded].min():.2f} to "
+                             f"{offset[loaded].max():.2f} m; the foot spans {back.min():.2f} to {front.max():.2f} m)")
+    return lines
