@@ -87,6 +87,26 @@ def test_phase_script_runs_and_checks_its_residual(tmp_path):
     assert "Contact geometry" in text and all(f"- {line}" in text for line in feet)
 
 
+def test_contact_reach_study_runs():
+    """scripts/contact_reach.py on few samples: the travel over the ball shrinks as the centre of mass rises, and
+    it stays below the straight-line bound 2 sqrt(r^2 - h^2), r = |P - ankle| + shank + thigh + 0.25 m (hip to
+    centre of mass, generous)."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import contact_reach
+
+    import jumper
+
+    rows = contact_reach.main(["--samples", "2000"])
+    travel = [behind + ahead for _, behind, ahead in rows]
+    assert all(a > b for a, b in zip(travel[:-1], travel[1:], strict=True))
+    model = jumper.load_model()
+    r = np.linalg.norm(model.contact_xy["right"]) + np.linalg.norm(model.joint_xy[10]) + \
+        np.linalg.norm(model.joint_xy[9]) + 0.25
+    assert all(behind + ahead < 2 * np.sqrt(r**2 - h**2) for h, behind, ahead in rows)
+    with pytest.raises(SystemExit):
+        contact_reach.main(["--samples", "10"])
+
+
 def test_bench_quick_runs():
     run = subprocess.run([sys.executable, str(ROOT / "scripts" / "bench.py"), "--quick"], capture_output=True,
                          encoding="utf-8", timeout=600)
