@@ -138,3 +138,50 @@ def test_pipeline_torques_are_reproduced_by_the_muscles(model):
     assert ok.sum() >= 1
     assert np.nanmax(sol.torque_balance_error()[ok]) < 1e-7
     assert np.all(np.isnan(sol.muscle_forces[~ok])) and np.all(np.isin(sol.status[~ok], ["infeasible"]))
+
+
+@pytest.fixture(scope="module")
+def smooth_series(model):
+    """H (N, 3, 9) [N m/MPa], b (N, 3) [N m] of a SYNTHETIC slow single-support motion, 600 frames at 200 Hz."""
+    from jumper.dynamics.muscle_paths import leg_muscle_geometry
+    from jumper.export.peers import smooth_single_support
+    from jumper.model.kinematics import p_from_q, rigid_velocity_acceleration
+    from jumper.model.names import LEG_JOINTS
+
+    t, q, v, a = smooth_single_support(model, duration=3.0, rate=200.0, seed=2)
+    p = p_from_q(model, q)
+    _, p_ddot = rigid_velocity_acceleration(model, q, v, a)
+    sol = jumper.inverse_dynamics(model, p, p_ddot, "right", muscles=False)
+    O, theta = sol.configuration()
+    geo = leg_muscle_geometry(model, O, theta, "right", "always")
+    return geo.moment_arms * (model.muscles.areas * 1e6), sol.joint_torques[:, list(LEG_JOINTS["right"])]
+
+
+@pytest.mark.parametrize(
+    "order",
+    [
+        "time",  # warm starts from neighbours in time: most frames start next to their optimum
+        "shuffled",  # unrelated neighbours: the 20 % torque test sends most frames to a cold start
+    ],
+)
+def test_warm_started_series_equals_cold_starts(model, smooth_series, order):
+    from jumper.dynamics.static_optimization import solve_cubic_series
+
+    H, b = smooth_series
+    if order == "shuffled":
+        perm = np.random.default_rng(5).permutation(len(b))
+        H, b = H[perm], b[perm]
+    ms = model.muscles
+    lo, hi = ms.stress_min / 1e6, ms.stress_max / 1e6
+    cold = solve_cubic(H, b, lo, hi)
+    warm = solve_cubic_series(H, b, lo, hi)
+    assert list(warm.status) == list(cold.status)
+    ok = cold.status == "ok"
+    assert ok.sum() > 500  # the slow motion is mostly within the muscles' capacity
+    # both meet the KKT conditions to the solver's tolerance; the stresses then agree to 1e-9 MPa (cubic cost:
+    # strictly convex on the free stresses, so the optimum is unique)
+    assert np.abs(warm.sigma[ok] - cold.sigma[ok]).max() < 1e-3  # [Pa]
+    assert warm.primal_residual[ok].max() < 1e-8 and warm.dual_residual[ok].max() < 1e-9
+    if order == "time":
+        # the point of it: frames next to a solved neighbour converge in fewer Newton iterations
+        assert np.median(warm.iterations[ok]) < np.median(cold.iterations[ok])

@@ -32,6 +32,8 @@ TOLERANCE = 1e-11
 MAX_ITERATIONS = 100
 BOUND_CURVATURE = 1e-6
 """Relative curvature given to stresses at a bound in the Newton matrix (see :func:`solve_cubic`)."""
+WARM_STRIDE = 8
+"""Every 8th frame is solved before its neighbours, which start from its multipliers (:func:`solve_cubic_series`)."""
 
 
 @dataclass
@@ -119,7 +121,45 @@ def _feasible(H, b, lo, hi) -> bool:
     return res.status == 0
 
 
-def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_ITERATIONS):
+def solve_cubic_series(H, b, lo, hi, reserve_weight=None, stride=WARM_STRIDE) -> StaticOptimizationResult:
+    """:func:`solve_cubic` on frames in time order, warm-started from their neighbours (same solutions).
+
+    Every ``stride``-th frame is solved first (recursively, the same way), and each other frame starts Newton from
+    the multipliers of the nearest of those, if it solved "ok" and its torques are within 20 % of the frame's (a
+    cold start otherwise: unrelated frames, e.g. shuffled or random states, start better cold). On smooth motion
+    the dual optimum moves little between frames, so most frames converge in 3 iterations instead of 6-8; each
+    frame still meets the same KKT tolerance, so the result agrees with cold starts to that tolerance.
+    """
+    n = len(b)
+    if n < 4 * stride:
+        return solve_cubic(H, b, lo, hi, reserve_weight)
+    coarse = np.arange(0, n, stride)
+    first = solve_cubic_series(H[coarse], b[coarse], lo, hi, reserve_weight, stride)
+    mu_coarse = np.where((first.status == "ok")[:, None], first.mu, np.nan)
+    nearest = np.minimum(np.rint(np.arange(n) / stride).astype(int), len(coarse) - 1)
+    rest = np.ones(n, dtype=bool)
+    rest[coarse] = False
+    mu0 = mu_coarse[nearest[rest]]
+    b_near = b[coarse][nearest[rest]]
+    unlike = np.abs(b[rest] - b_near).max(axis=1) > 0.2 * (1.0 + np.abs(b_near).max(axis=1))
+    mu0[unlike] = np.nan
+    second = solve_cubic(H[rest], b[rest], lo, hi, reserve_weight, mu0=mu0)
+    merged = []
+    for a, c in zip(_fields_of(first), _fields_of(second), strict=True):
+        out = np.empty((n, *a.shape[1:]), dtype=np.result_type(a.dtype, c.dtype))
+        out[coarse], out[rest] = a, c
+        merged.append(out)
+    return StaticOptimizationResult(*merged)
+
+
+def _fields_of(result: StaticOptimizationResult) -> tuple:
+    """Return the fields of a result in declaration order (no deep copy, unlike ``dataclasses.astuple``)."""
+    from dataclasses import fields
+
+    return tuple(getattr(result, f.name) for f in fields(result))
+
+
+def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_ITERATIONS, mu0=None):
     """Minimize sum sigma^3 [MPa^3] subject to H sigma (+ rho) = b, lo <= sigma <= hi, for every frame.
 
     Parameters
@@ -131,6 +171,8 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
         Torque-balance tolerance relative to 1 + |b| [N m].
     max_iter : int
         Newton iterations at most.
+    mu0 : (N, 3) or None
+        Starting multipliers (rows with NaN start cold, from the lifted least-norm stresses).
     """
     n, k, m = H.shape
     c = reserve_weight
@@ -142,6 +184,9 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
     s0 = np.clip(_rmatvec(H, solve(HHt, b)), lo, hi)
     s0 = np.maximum(s0, lo + 0.05 * (hi - lo))
     mu = solve(HHt, _matvec(H, 3 * s0**2))
+    if mu0 is not None:
+        warm = np.isfinite(mu0).all(axis=1)
+        mu[warm] = mu0[warm]
     g, s = _dual_value(mu, H, b, lo, hi, c)
     iterations = np.zeros(n, dtype=int)
     scale = 1.0 + np.abs(b).max(axis=1)
@@ -281,7 +326,7 @@ def static_optimization(moment_arms, torques, areas, stress_min, stress_max, cri
         return StaticOptimizationResult(empty, np.zeros((0, 3)), np.zeros((0, 3)), np.array([], dtype=str),
                                         np.zeros(0), np.zeros(0), np.zeros(0, dtype=int), np.zeros(0))
     if criterion == "cubic":
-        return solve_cubic(H, b, lo, hi, reserve_weight)
+        return solve_cubic_series(H, b, lo, hi, reserve_weight)
     if criterion == "squared":
         return solve_squared(H, b, lo, hi)
     return solve_minmax(H, b, lo, hi)
