@@ -64,8 +64,8 @@ class InverseDynamicsSolution:
     def configuration(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint positions O (N, 14, 2) [m] and segment angles theta (N, 14) [rad] of the solved configuration ``q``.
 
-        Recomputed from ``q`` (the same arithmetic the solver used, so bit-identical) rather than stored: that
-        keeps the solution at ~0.8 KB per frame.
+        Recomputed from ``q`` (equal to the solver's to round-off, ~1e-15 m) rather than stored: that keeps the
+        solution at ~0.8 KB per frame.
         """
         from jumper.model.kinematics import joint_and_com_positions, segment_angles
 

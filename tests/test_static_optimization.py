@@ -26,7 +26,10 @@ def slsqp(H, b, objective="cubic", lo=0.01, hi=0.6):
     res = minimize(f[0], np.full(9, 0.3), jac=f[1], method="SLSQP", bounds=[(lo, hi)] * 9,
                    constraints=[{"type": "eq", "fun": lambda s: H @ s - b, "jac": lambda s: H}],
                    options={"ftol": 1e-13, "maxiter": 1000})
-    assert res.success, res.message
+    # mode 8 ("Positive directional derivative for linesearch") is SLSQP stalling at its optimum within round-off
+    # (ftol 1e-13); accepted only when the equality constraints then hold to 1e-9 of the torques
+    stalled = res.status == 8 and np.abs(H @ res.x - b).max() < 1e-9 * (1 + np.abs(b).max())
+    assert res.success or stalled, res.message
     return res.x
 
 

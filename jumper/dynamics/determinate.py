@@ -21,7 +21,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from jumper.model.kinematics import cross, joint_and_com_positions, point_position, q_from_p, segment_angles
+from jumper.model.kinematics import (
+    cross,
+    fit_configuration,
+    joint_and_com_positions,
+    point_position,
+    q_from_p,
+    segment_angles,
+)
 from jumper.model.loading import GRAVITY
 from jumper.model.names import LEG_SEGMENTS, N_HINGES, N_SEGMENTS
 
@@ -116,9 +123,8 @@ def solve_support(model, Q, O, theta, codes) -> tuple[np.ndarray, np.ndarray, np
 
 def projected(model, p, p_ddot, codes) -> Determinate:
     """Eq. 15 of Blajer 2013, vectorized over frames: p, p_ddot (N, 42); codes (N,) of SUPPORT_CODES."""
-    q, violation = q_from_p(model, p)
+    q, violation, O, C = fit_configuration(model, p)
     theta = segment_angles(model, q)
-    O, C = joint_and_com_positions(model, q[:, :2], theta)
     F, Nz = segment_loads(model, p_ddot)
     Q = generalized_forces(model, O, C, F, Nz)
     lam, tau, residual, P = solve_support(model, Q, O, theta, codes)

@@ -121,18 +121,34 @@ def q_from_p(model, p: np.ndarray, tolerance: float | None = CONSTRAINT_TOLERANC
     JumperError
         If a frame's violation exceeds ``tolerance`` [m] (``None`` disables the check).
     """
+    q, violation, _, _ = fit_configuration(model, p, tolerance)
+    return q, violation
+
+
+def fit_configuration(model, p: np.ndarray, tolerance: float | None = CONSTRAINT_TOLERANCE):
+    """:func:`q_from_p`, also returning the fitted joint positions O and centres of mass C (N, 14, 2) [m].
+
+    O and C are those of ``joint_and_com_positions(model, q[:, :2], segment_angles(model, q))`` (the segment angles
+    of q equal p's up to multiples of 2 pi, so their sines and cosines, computed once here, are the same).
+    """
     p = np.atleast_2d(p)
     theta = p[:, 2::3]
+    c, s = np.cos(theta), np.sin(theta)
     C_meas = np.stack((p[:, 0::3], p[:, 1::3]), axis=-1)
-    zero = np.zeros((len(p), 2))
-    _, C0 = joint_and_com_positions(model, zero, theta)
+    n = len(p)
+    O0 = np.empty((n, N_SEGMENTS, 2))
+    O0[:, 0] = 0.0
+    for i in range(1, N_SEGMENTS):
+        k = model.parent[i]
+        O0[:, i] = O0[:, k] + _turn(c[:, k], s[:, k], model.joint_xy[i])
+    C0 = O0 + _turn(c, s, model.com_xy)
     T = (C_meas - C0).mean(axis=1)
     phi = wrap_angle(theta[:, 1:] - theta[:, model.parent[1:]])
     q = q_from_angles(model, T, theta[:, 0], phi)
     child = np.arange(1, N_SEGMENTS)
     parent = model.parent[child]
-    from_parent = C_meas[:, parent] + rotate(theta[:, parent], model.joint_xy[child] - model.com_xy[parent])
-    from_child = C_meas[:, child] + rotate(theta[:, child], -model.com_xy[child])
+    from_parent = C_meas[:, parent] + _turn(c[:, parent], s[:, parent], model.joint_xy[child] - model.com_xy[parent])
+    from_child = C_meas[:, child] - _turn(c[:, child], s[:, child], model.com_xy[child])
     violation = np.linalg.norm(from_parent - from_child, axis=-1).max(axis=1)
     if tolerance is not None and np.any(violation > tolerance):
         frame = int(np.argmax(violation > tolerance))
@@ -140,7 +156,12 @@ def q_from_p(model, p: np.ndarray, tolerance: float | None = CONSTRAINT_TOLERANC
             f"frame {frame}: p opens a hinge by {violation[frame] * 1e3:.1f} mm "
             f"(tolerance {tolerance * 1e3:.0f} mm); are the columns in segment order x_C, y_C, theta?"
         )
-    return q, violation
+    return q, violation, O0 + T[:, None, :], C0 + T[:, None, :]
+
+
+def _turn(c: np.ndarray, s: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """:func:`rotate` with the cosines and sines of the angles given (..., ) and local vectors xy (..., 2)."""
+    return np.stack((c * xy[..., 0] - s * xy[..., 1], s * xy[..., 0] + c * xy[..., 1]), axis=-1)
 
 
 def rigid_velocity_acceleration(model, q, v, a) -> tuple[np.ndarray, np.ndarray]:
@@ -202,6 +223,7 @@ __all__ = [
     "N_HINGES",
     "check_p",
     "cross",
+    "fit_configuration",
     "hinge_angles",
     "joint_and_com_positions",
     "p_from_q",
