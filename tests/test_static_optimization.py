@@ -164,7 +164,7 @@ def smooth_series(model):
     "order",
     [
         "time",  # warm starts from neighbours in time: most frames start next to their optimum
-        "shuffled",  # unrelated neighbours: the 20 % torque test sends most frames to a cold start
+        "shuffled",  # unrelated neighbours: most frames fail the 20 % torque test, so all start cold
     ],
 )
 def test_warm_started_series_equals_cold_starts(model, smooth_series, order):

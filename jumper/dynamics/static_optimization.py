@@ -126,22 +126,23 @@ def solve_cubic_series(H, b, lo, hi, reserve_weight=None, stride=WARM_STRIDE) ->
 
     Every ``stride``-th frame is solved first (recursively, the same way), and each other frame starts Newton from
     the multipliers of the nearest of those, if it solved "ok" and its torques are within 20 % of the frame's (a
-    cold start otherwise: unrelated frames, e.g. shuffled or random states, start better cold). On smooth motion
-    the dual optimum moves little between frames, so most frames converge in 3 iterations instead of 6-8; each
+    cold start otherwise; when most frames are unlike their neighbour, e.g. random states, all start cold). On
+    smooth motion the dual optimum moves little between frames, so most converge in 3 iterations instead of 6-8; each
     frame still meets the same KKT tolerance, so the result agrees with cold starts to that tolerance.
     """
     n = len(b)
     if n < 4 * stride:
         return solve_cubic(H, b, lo, hi, reserve_weight)
     coarse = np.arange(0, n, stride)
-    first = solve_cubic_series(H[coarse], b[coarse], lo, hi, reserve_weight, stride)
-    mu_coarse = np.where((first.status == "ok")[:, None], first.mu, np.nan)
     nearest = np.minimum(np.rint(np.arange(n) / stride).astype(int), len(coarse) - 1)
     rest = np.ones(n, dtype=bool)
     rest[coarse] = False
-    mu0 = mu_coarse[nearest[rest]]
     b_near = b[coarse][nearest[rest]]
     unlike = np.abs(b[rest] - b_near).max(axis=1) > 0.2 * (1.0 + np.abs(b_near).max(axis=1))
+    if unlike.mean() > 0.5:  # not a smooth series (e.g. random states): one cold solve costs less
+        return solve_cubic(H, b, lo, hi, reserve_weight)
+    first = solve_cubic_series(H[coarse], b[coarse], lo, hi, reserve_weight, stride)
+    mu0 = np.where((first.status == "ok")[:, None], first.mu, np.nan)[nearest[rest]]
     mu0[unlike] = np.nan
     second = solve_cubic(H[rest], b[rest], lo, hi, reserve_weight, mu0=mu0)
     merged = []
