@@ -119,7 +119,8 @@ def inverse_dynamics(model, p, p_ddot, support, *, formulation="projected", musc
         reactions[rows] = leg.reactions
     return InverseDynamicsSolution(
         model=model,
-        support=np.array(SUPPORTS, dtype=object)[codes].astype(str),
+        # one width for every label, so chunks joined into the first one's array are never truncated
+        support=np.array(SUPPORTS)[codes].astype(f"U{max(map(len, SUPPORTS))}"),
         ground_reaction=det.ground_reaction,
         residual=det.residual,
         joint_torques=det.joint_torques,

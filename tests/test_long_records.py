@@ -109,6 +109,18 @@ def test_non_finite_points_are_named(model, record, monkeypatch):
         analyze_points(model, t, points, "right")
 
 
+def test_support_labels_survive_chunk_joins(model, record, monkeypatch):
+    """A first chunk of "left" frames (4 letters) joined with later "flight" and "right" chunks keeps every label."""
+    import jumper.pipeline as pipeline
+    from jumper.analysis import analyze_points
+
+    t, points = record
+    support = np.array(["left"] * 100 + ["flight"] * 100 + ["right"] * 200)
+    monkeypatch.setattr(pipeline, "CHUNK", 64)
+    sol = analyze_points(model, t, points, support, muscles=False)
+    assert list(sol.support) == list(support)
+
+
 def test_status_text_is_never_truncated(model, record):
     """A status written after the solve (e.g. the double-support text of ``jumper analyze``) is kept whole."""
     from jumper.analysis import analyze_points
