@@ -117,9 +117,12 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
         from jumper.recordings.contacts import support_from_kinematics
 
         support = support_from_kinematics(t, points)
-    p, p_ddot = coordinates_from_points(model, t, points, cutoff)
     single = np.where(np.isin(support, ("right", "left")), support, "flight")
-    sol = jumper.inverse_dynamics(model, p, p_ddot, single, time=t, synthetic=synthetic)
+    if feet is None:  # no plates: p is not needed afterwards, so long records run window by window
+        sol = analyze_points(model, t, points, single, cutoff, synthetic=synthetic)
+    else:
+        p, p_ddot = coordinates_from_points(model, t, points, cutoff)
+        sol = jumper.inverse_dynamics(model, p, p_ddot, single, time=t, synthetic=synthetic)
     if feet is not None:
         wrenches = foot_wrenches(feet[0], feet[1], contact_points(model, p))
         tau, residual = measured_force_dynamics(model, p, p_ddot, wrenches)
