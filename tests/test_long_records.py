@@ -172,3 +172,26 @@ def test_csv_errors_name_the_line(tmp_path, monkeypatch, text, message):
     path.write_text(text, encoding="utf-8")
     with pytest.raises(jumper.JumperError, match=message):
         markers_csv.read_markers_csv(path)
+
+
+def test_results_csv_quotes_text_and_round_trips(model, record, tmp_path):
+    """results.csv written block-wise: a status with a comma is quoted; numbers read back to 9 significant digits."""
+    import csv
+
+    from jumper.analysis import analyze_points
+
+    t, points = record
+    sol = analyze_points(model, t[:30], {k: v[:30] for k, v in points.items()}, "right", synthetic=True)
+    sol.status[4] = "double: measured forces, right leg"
+    path = sol.to_csv(tmp_path / "results.csv")
+    lines = path.read_text(encoding="utf-8").splitlines()
+    assert lines[0].startswith("# SYNTHETIC")
+    rows = list(csv.reader(lines[1:]))
+    header, body = rows[0], rows[1:]
+    assert len(body) == 30 and all(len(r) == len(header) for r in body)
+    assert body[4][header.index("status")] == "double: measured forces, right leg"
+    for name, column in sol.columns().items():
+        if column.dtype.kind in "OUS":
+            continue
+        back = np.array([float(r[header.index(name)]) for r in body])
+        assert np.allclose(back, column, rtol=1e-8, atol=0, equal_nan=True), name
