@@ -230,16 +230,18 @@ def _stages(model, n, q, v, a, p, p_ddot, base, repeat):
              timed(lambda: leg_joint_reactions(model, "right", F_seg, R, geo.segment_forces(forces)), repeat), base, None)]
 
 
-def _peak(fn):
-    """(seconds, peak traced memory [bytes], result): one timed call, then one traced call (tracing slows it)."""
-    t0 = time.perf_counter()
-    fn()
-    elapsed = time.perf_counter() - t0
+def _peak(fn, repeat=1):
+    """(median s, peak traced memory [bytes], result, min s, max s): ``repeat`` timed calls, then one traced call."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
     tracemalloc.start()
     out = fn()
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    return elapsed, peak, out
+    return float(np.median(times)), peak, out, min(times), max(times)
 
 
 def scaling(png, largest, markdown=None):
@@ -277,11 +279,15 @@ def scaling(png, largest, markdown=None):
         t, q, v, a = smooth_single_support(model, duration=n / 200.0, rate=200.0, seed=4)
         p = p_from_q(model, q)
         _, p_ddot = rigid_velocity_acceleration(model, q, v, a)
-        t0 = time.perf_counter()
-        for k in range(n):
-            pin.rnea(pm, data, q[k], v[k], a[k])
-        rnea = time.perf_counter() - t0
-        det = _peak(lambda p=p, p_ddot=p_ddot: jumper.inverse_dynamics(model, p, p_ddot, "right", muscles=False))
+        repeat = 3 if n <= 100_000 else 1  # median of 3 below 10^6 frames (one run of 10^6 takes about a minute)
+
+        def rnea_loop(n=n, q=q, v=v, a=a):
+            for k in range(n):
+                pin.rnea(pm, data, q[k], v[k], a[k])
+
+        rnea = float(np.median([timed(rnea_loop, 1)[0] for _ in range(repeat)]))
+        det = _peak(lambda p=p, p_ddot=p_ddot: jumper.inverse_dynamics(model, p, p_ddot, "right", muscles=False),
+                    repeat)
         pts = synthetic_markers(model, q)
         del v, a, p, p_ddot
         with tempfile.TemporaryDirectory() as tmp:
@@ -292,16 +298,16 @@ def scaling(png, largest, markdown=None):
                 tt, points, support, _ = read_markers_csv(path)
                 return analyze_points(model, tt, points, support, synthetic=True)
 
-            full = _peak(from_file)
+            full = _peak(from_file, repeat)
         ok = full[2].status == "ok"
         assert np.max(full[2].torque_balance_error()[ok]) < 1e-6  # muscles reproduce the torques in every solved frame
         flagged = {str(k): int(c) for k, c in zip(*np.unique(full[2].status[~ok], return_counts=True), strict=True)}
         print(f"{n:>8} frames flagged: {flagged or 'none'}", flush=True)
-        rows.append((n, rnea, det[0], det[1], full[0], full[1], int((~ok).sum())))
+        rows.append((n, rnea, det[0], det[1], full[0], full[1], int((~ok).sum()), full[3], full[4], repeat))
         print(f"{n:>8} frames: rnea loop {rnea / n * 1e6:.2f}, determinate {det[0] / n * 1e6:.2f}, "
               f"pipeline from file {full[0] / n * 1e6:.2f} µs/frame; peak {det[1] / 1e6:.0f} / {full[1] / 1e6:.0f} MB",
               flush=True)
-    r = np.array(rows)
+    r = np.array([row[:7] for row in rows])
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
     ax1.loglog(r[:, 0], r[:, 1] / r[:, 0] * 1e6, "o-", label="pin.rnea Python loop (floor)")
     ax1.loglog(r[:, 0], r[:, 2] / r[:, 0] * 1e6, "o-", label="determinate (Eq. 15)")
@@ -314,16 +320,19 @@ def scaling(png, largest, markdown=None):
     ax2.set_xlabel("frames")
     ax2.set_ylabel("peak traced memory [MB]")
     ax2.legend(fontsize=8)
-    fig.suptitle("jumper scaling (SYNTHETIC slow single-support motion, 200 Hz, one run per size)")
+    fig.suptitle("jumper scaling (SYNTHETIC slow single-support motion, 200 Hz, median of 3 runs, 1 at 10^6)")
     fig.tight_layout()
     fig.savefig(png, dpi=100)
     lines = ["", "## Scaling (`python scripts/bench.py --scaling docs/benchmarks_scaling.png`)", "",
-             f"Machine: {platform.machine()}, Python {platform.python_version()}; one run per size; SYNTHETIC motion.",
-             "", "| frames | rnea loop µs/frame | determinate µs/frame | ratio | peak MB | pipeline from file µs/frame | "
-             "ratio | peak MB | flagged frames |", "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    for n, rn, dt, dm, ft, fm, fl in rows:
-        lines.append(f"| {int(n)} | {rn / n * 1e6:.2f} | {dt / n * 1e6:.2f} | {dt / rn:.2f} | {dm / 1e6:.0f} | "
-                     f"{ft / n * 1e6:.2f} | {ft / rn:.2f} | {fm / 1e6:.0f} | {fl} |")
+             f"Machine: {platform.machine()}, Python {platform.python_version()}; medians of the runs stated; "
+             "SYNTHETIC motion.",
+             "", "| frames | runs | rnea loop µs/frame | determinate µs/frame | ratio | peak MB | pipeline from file "
+             "µs/frame (min-max) | ratio | peak MB | flagged frames |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for n, rn, dt, dm, ft, fm, fl, lo, hi, reps in rows:
+        lines.append(f"| {int(n)} | {reps} | {rn / n * 1e6:.2f} | {dt / n * 1e6:.2f} | {dt / rn:.2f} | {dm / 1e6:.0f} | "
+                     f"{ft / n * 1e6:.2f} ({lo / n * 1e6:.1f}-{hi / n * 1e6:.1f}) | {ft / rn:.2f} | {fm / 1e6:.0f} | "
+                     f"{fl} |")
     lines += ["", "![scaling](benchmarks_scaling.png)", ""]
     text = "\n".join(lines)
     print(text)
