@@ -80,7 +80,8 @@ class _WindowedCoordinates:
         return p
 
 
-def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, cutoff=10.0, out_dir=None):
+def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, cutoff=10.0, out_dir=None,
+                      reserve_weight=None):
     """``jumper analyze``: a recording with plates -> results.csv, summary.txt and panels.png in ``out_dir``.
 
     Single-support frames get the determinate solution (ground reaction computed, muscles, joint reactions);
@@ -119,10 +120,11 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
         support = support_from_kinematics(t, points)
     single = np.where(np.isin(support, ("right", "left")), support, "flight")
     if feet is None:  # no plates: p is not needed afterwards, so long records run window by window
-        sol = analyze_points(model, t, points, single, cutoff, synthetic=synthetic)
+        sol = analyze_points(model, t, points, single, cutoff, synthetic=synthetic, reserve_weight=reserve_weight)
     else:
         p, p_ddot = coordinates_from_points(model, t, points, cutoff)
-        sol = jumper.inverse_dynamics(model, p, p_ddot, single, time=t, synthetic=synthetic)
+        sol = jumper.inverse_dynamics(model, p, p_ddot, single, time=t, synthetic=synthetic,
+                                      reserve_weight=reserve_weight)
     if feet is not None:
         wrenches = foot_wrenches(feet[0], feet[1], contact_points(model, p))
         tau, residual = measured_force_dynamics(model, p, p_ddot, wrenches)
@@ -131,7 +133,7 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
         sol.residual[double] = residual[double]
         sol.extra["measured_feet"] = wrenches
         if double.any() and model.muscles is not None:
-            _double_support_muscles(model, sol, p_ddot, double, wrenches)
+            _double_support_muscles(model, sol, p_ddot, double, wrenches, reserve_weight)
     if kinematic:
         double = support == "double"
         for name in ("ground_reaction", "joint_torques", "muscle_forces", "joint_reactions", "residual"):
@@ -152,7 +154,7 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
     return sol, out
 
 
-def _double_support_muscles(model, sol, p_ddot, double, wrenches):
+def _double_support_muscles(model, sol, p_ddot, double, wrenches, reserve_weight=None):
     """Muscles and joint reactions of the more loaded leg in double support, from the measured-force torques.
 
     The contract fields hold one supporting leg: in double support it is the leg whose plate carries more of the
@@ -171,8 +173,10 @@ def _double_support_muscles(model, sol, p_ddot, double, wrenches):
         if rows.size == 0:
             continue
         leg = analyze_leg(model, side, O[rows], theta[rows], sol.joint_torques[rows][:, list(LEG_JOINTS[side])],
-                          F_seg[rows], wrenches[side][rows, :2])
+                          F_seg[rows], wrenches[side][rows, :2], reserve_weight=reserve_weight)
         sol.muscle_forces[rows], sol.moment_arms[rows] = leg.forces, leg.geometry.moment_arms
+        if sol.reserve_torques is not None:
+            sol.reserve_torques[rows] = leg.optimization.reserve
         sol.joint_reactions[rows] = leg.reactions
         sol.ground_reaction[rows] = wrenches[side][rows]
         sol.contact_point[rows] = point_position(model, O[rows], theta[rows], LEG_SEGMENTS[side][2],

@@ -42,6 +42,10 @@ def _parser():
         p.add_argument("--noise-mm", type=_nonnegative, default=0.0, help="marker noise [mm] (default 0)")
         p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
         p.add_argument("--cutoff", type=_positive(float), default=10.0, help="Butterworth cut-off [Hz] (default 10)")
+        p.add_argument("--reserve-weight", type=_positive(float), default=None,
+                       help="penalized reserve torques in the static optimization [MPa^3 per (N m)^2] (e.g. 0.1: "
+                            "reserves of 0.02 N m at most where the muscles suffice; default: flag frames they cannot "
+                            "carry)")
 
     tj = sub.add_parser("triple-jump", help="the whole SYNTHETIC triple jump: three phases, plots, CSV, summary")
     synth_options(tj)
@@ -71,6 +75,8 @@ def _parser():
     an.add_argument("--sex", choices=("male", "female"), default="male")
     an.add_argument("--cutoff", type=_positive(float), default=10.0, help="Butterworth cut-off [Hz] (default 10)")
     an.add_argument("--out", help="output folder (default out/<input stem>)")
+    an.add_argument("--reserve-weight", type=_positive(float), default=None,
+                    help="penalized reserve torques in the static optimization (default: flag infeasible frames)")
 
     view = sub.add_parser("view", help="meshcat playback of a result folder (needs the 'viewer' extra)")
     view.add_argument("result_dir")
@@ -103,7 +109,8 @@ def _dispatch(args) -> int:
 
         phases = ("hop", "step", "jump") if args.command == "triple-jump" else (args.name,)
         out = Path(args.out) if args.command == "triple-jump" or args.out != "out/triple_jump" else Path("out") / args.name
-        summaries, sol, _ = run(out, phases, args.rate, args.noise_mm, args.seed, args.cutoff)
+        summaries, sol, _ = run(out, phases, args.rate, args.noise_mm, args.seed, args.cutoff,
+                                reserve_weight=args.reserve_weight)
         print((out / "summary.md").read_text(encoding="utf-8"))
         print(f"outputs in {out}/ (markers.csv, results.csv, <phase>/panels.png, results.csv, summary.json)")
         return 0
@@ -144,7 +151,8 @@ def _dispatch(args) -> int:
             write_urdf(scaled, path)
             _write_muscles(scaled, path)
             model = jumper.load_model(path)
-        _, out = analyze_recording(model, args.input, args.mapping, args.forces, args.cutoff, args.out)
+        _, out = analyze_recording(model, args.input, args.mapping, args.forces, args.cutoff, args.out,
+                                   reserve_weight=args.reserve_weight)
         print((out / "summary.txt").read_text(encoding="utf-8") + f"outputs in {out}/")
         return 0
     if args.command == "view":

@@ -40,8 +40,10 @@ def phase_panels(sol, path, title: str, truth=None, synthetic: bool = False):
         ax[0, 0].plot(t, truth[:, 0] / G, "k:", lw=0.8, label="R_x true")
     ax[0, 0].set_ylabel("R / G")
     tau = supporting_torques(sol)
-    for k, (name, _) in enumerate(ANATOMICAL):
-        ax[0, 1].plot(t, tau[:, k], label=name)
+    for k, (name, sign) in enumerate(ANATOMICAL):
+        line = ax[0, 1].plot(t, tau[:, k], label=name)[0]
+        if sol.reserve_torques is not None and np.abs(np.nan_to_num(sol.reserve_torques[:, k])).max() > 1.0:
+            ax[0, 1].plot(t, sign * sol.reserve_torques[:, k], ":", color=line.get_color(), label=f"{name} reserve")
     ax[0, 1].set_ylabel("torque [N m]")
     keys = sol.model.muscles.keys if sol.model.muscles is not None else ()
     for key, name in (("m2", "vastus"), ("m5", "soleus"), ("m9", "gluteus")):

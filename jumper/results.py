@@ -146,6 +146,9 @@ class InverseDynamicsSolution:
             cols[f"{key}_force"] = self.muscle_forces[:, k]
         for k, name in enumerate(("hip_x", "hip_y", "knee_x", "knee_y", "ankle_x", "ankle_y")):
             cols[f"support_{name}_reaction"] = self.joint_reactions[:, k]
+        if self.reserve_torques is not None:  # +Z, like the joint torques; only with reserve_weight
+            for k, joint in enumerate(("hip", "knee", "ankle")):
+                cols[f"support_{joint}_reserve_torque"] = self.reserve_torques[:, k]
         return cols
 
     def to_sto(self, path: str | Path) -> Path:

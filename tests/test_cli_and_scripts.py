@@ -43,6 +43,7 @@ def test_model_urdf_regenerates_the_bundled_file(tmp_path):
         (["phase", "leap"], "invalid choice: 'leap'"),  # unknown phase
         (["triple-jump", "--rate", "-5"], "must be positive"),  # negative rate
         (["triple-jump", "--noise-mm", "abc"], "not a number"),  # garbage
+        (["phase", "step", "--reserve-weight", "0"], "must be positive"),  # a zero penalty makes reserves free
         (["model", "scale", "--mass", "70", "--height", "1.8", "--sex", "x", "--out", "a.urdf"], "invalid choice"),
     ],
 )
@@ -51,6 +52,25 @@ def test_bad_options_exit_with_a_message(argv, message, capsys):
         main(argv)
     assert exc.value.code == 2
     assert message in capsys.readouterr().err
+
+
+def test_phase_with_reserve_torques(tmp_path, capsys):
+    """jumper phase step --reserve-weight: the frames the muscles cannot carry are solved with reported reserves."""
+    import csv
+
+    out = tmp_path / "step"
+    assert main(["phase", "step", "--out", str(out), "--reserve-weight", "0.1"]) == 0
+    summary = json.loads((out / "step" / "summary.json").read_text(encoding="utf-8"))
+    # without reserves every step contact frame is proven infeasible; with them none is flagged, and the reserves
+    # are what the muscles lack: large (hundreds of N m) in most contact frames
+    assert summary["flagged_frames"] == 0 and summary["reserve_frames"] > 10
+    assert max(summary["peak_reserve_nm"]) > 100.0 and np.isfinite(summary["peak_vastus_bw"])
+    text = (out / "summary.md").read_text(encoding="utf-8")
+    assert "Reserve torques" in text and "- step: peak hip / knee / ankle" in text
+    lines = (out / "results.csv").read_text(encoding="utf-8").splitlines()
+    header = next(csv.reader([lines[1]]))
+    assert [h for h in header if h.endswith("_reserve_torque")] == [
+        "support_hip_reserve_torque", "support_knee_reserve_torque", "support_ankle_reserve_torque"]
 
 
 def test_user_errors_exit_nonzero_without_traceback(tmp_path, capsys):

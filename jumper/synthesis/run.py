@@ -84,6 +84,10 @@ def summarize(sol, data, name):
         "flagged_frames": int(np.sum(~np.isin(sol.status[contact], ["ok"]))),
         "paper": PAPER[name],
     }
+    if sol.reserve_torques is not None:  # how much torque the nine muscles could not give [N m], +Z
+        rho = np.nan_to_num(sol.reserve_torques[contact])
+        out["peak_reserve_nm"] = [float(x) for x in np.abs(rho).max(axis=0)] if len(rho) else [0.0, 0.0, 0.0]
+        out["reserve_frames"] = int((np.abs(rho).max(axis=1) > 1.0).sum()) if len(rho) else 0
     return out
 
 
@@ -117,11 +121,24 @@ def summary_table(summaries) -> str:
             f"{s['peak_horizontal_bw']:.2f} | {s['peak_vastus_bw']:.2f} / {s['peak_soleus_bw']:.2f} / "
             f"{s['peak_gluteus_bw']:.2f} | {s['peak_hip_reaction_bw']:.1f} / {s['peak_knee_reaction_bw']:.1f}"
             f"{knee_paper} / {s['peak_ankle_reaction_bw']:.1f} | {s['flagged_frames']} |")
+    reserved = [s for s in summaries if "peak_reserve_nm" in s]
+    if reserved:
+        lines += ["", "Reserve torques (static optimization with penalized reserves; what the nine muscles could not "
+                  "give):", ""]
+        lines += [f"- {s['phase']}: peak hip / knee / ankle {' / '.join(f'{x:.0f}' for x in s['peak_reserve_nm'])} N m; "
+                  f"{s['reserve_frames']} contact frames above 1 N m" for s in reserved]
     return "\n".join(lines) + "\n"
 
 
-def run(out_dir, phases=("hop", "step", "jump"), rate=100.0, noise_mm=0.0, seed=0, cutoff=10.0, model=None):
-    """Synthesize, write the marker file, analyze, and write every phase's outputs; returns the summaries."""
+def run(out_dir, phases=("hop", "step", "jump"), rate=100.0, noise_mm=0.0, seed=0, cutoff=10.0, model=None,
+        reserve_weight=None):
+    """Synthesize, write the marker file, analyze, and write every phase's outputs; returns the summaries.
+
+    ``reserve_weight``: penalty c of reserve torques in the static optimization (cost sum sigma^3 [MPa^3] +
+    c sum rho^2 [N m]^2). 0.1 keeps reserves below 0.02 N m where the muscles suffice; weights of 1 or more leave
+    frames with large reserves "not converged" (flagged) within the Newton iteration limit. None (default) flags
+    the frames the muscles cannot carry instead.
+    """
     import jumper
     from jumper.recordings.markers_csv import write_markers_csv
 
@@ -131,7 +148,7 @@ def run(out_dir, phases=("hop", "step", "jump"), rate=100.0, noise_mm=0.0, seed=
     data = synthesize(model, rate, noise_mm, seed)
     write_markers_csv(out / "markers.csv", data["t"], data["points"], data["support"],
                       comment=f"SYNTHETIC triple jump (jumper.synthesis), {rate:g} Hz, noise {noise_mm:g} mm")
-    sol = analyze_synthetic(model, data, cutoff)
+    sol = analyze_synthetic(model, data, cutoff, reserve_weight=reserve_weight)
     sol.to_csv(out / "results.csv")
     sol.to_sto(out / "results.sto")
     summaries = [write_phase(sol, data, name, out / name) for name in phases]
