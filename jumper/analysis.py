@@ -41,10 +41,11 @@ def coordinates_from_points(model, t, points, cutoff=10.0, smoothing="butterwort
 def analyze_points(model, t, points, support, cutoff=10.0, smoothing="butterworth", synthetic=False, **options):
     """Run the whole analysis on base points; ``support`` per frame. Returns an InverseDynamicsSolution."""
     import jumper
-    from jumper.pipeline import CHUNK, inverse_dynamics_chunks
+    from jumper.pipeline import chunk_size, inverse_dynamics_chunks
 
-    if smoothing == "butterworth" and len(t) > CHUNK:  # long records: p, filter and solve window by window
-        chunks = butterworth_chunks(_WindowedCoordinates(model, points), sampling_rate(t), cutoff, CHUNK)
+    size = chunk_size(len(t))
+    if smoothing == "butterworth" and size < len(t):  # long records: p, filter and solve window by window
+        chunks = butterworth_chunks(_WindowedCoordinates(model, points), sampling_rate(t), cutoff, size)
         return inverse_dynamics_chunks(model, len(t), chunks, support, time=t, synthetic=synthetic, **options)
     p, p_ddot = coordinates_from_points(model, t, points, cutoff, smoothing)
     return jumper.inverse_dynamics(model, p, p_ddot, support, time=t, synthetic=synthetic, **options)

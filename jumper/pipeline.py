@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from contextvars import ContextVar
 from dataclasses import fields
 
 import numpy as np
@@ -17,8 +18,46 @@ from jumper.results import InverseDynamicsSolution
 
 FORMULATIONS = ("projected", "full")
 CHUNK = 10_000
-"""Frames processed at once: longer inputs are cut into chunks (solved on several threads) so that working memory
-stays bounded; 10^4 frames already amortize the per-call overhead (measured: 5 000 to 50 000 cost the same)."""
+"""Frames processed at once: longer inputs are cut into chunks so that working memory stays bounded; 10^4 frames
+already amortize the per-call overhead (measured: 5 000 to 50 000 cost the same)."""
+
+
+PARALLEL_MIN = 4_000
+"""From this many frames on, inputs of at most CHUNK frames are still split into one chunk per thread."""
+_IN_CHUNK: ContextVar[bool] = ContextVar("jumper_in_chunk", default=False)  # set while a chunk is being solved
+
+
+def chunk_size(n: int) -> int:
+    """Frames per chunk for N frames (N: one call).
+
+    CHUNK for inputs longer than that; one chunk per thread from PARALLEL_MIN frames on when there are several
+    threads; always N inside a chunk (chunks are never cut again).
+    """
+    if _IN_CHUNK.get():
+        return n
+    if n > CHUNK:
+        return CHUNK
+    threads = worker_count()
+    if threads > 1 and n >= PARALLEL_MIN:
+        return -(-n // threads)
+    return n
+
+
+def worker_count() -> int:
+    """Threads that solve chunks side by side: ``JUMPER_THREADS``, default the machine's cores (at most 4).
+
+    Measured on 2 cores (docs/benchmarks.md): 40-42 against 49-53 us/frame for one thread on 6*10^4 frames.
+    """
+    import os
+
+    text = os.environ.get("JUMPER_THREADS", str(min(os.cpu_count() or 1, 4)))
+    try:
+        count = int(text)
+    except ValueError:
+        raise JumperError(f"JUMPER_THREADS must be a whole number of threads, got {text!r}") from None
+    if not 1 <= count <= 64:
+        raise JumperError(f"JUMPER_THREADS must be between 1 and 64, got {count}")
+    return count
 
 
 def support_codes(support, n: int) -> np.ndarray:
@@ -79,8 +118,9 @@ def inverse_dynamics(model, p, p_ddot, support, *, formulation="projected", musc
         raise JumperError(f"wrapping must be 'always' or 'conditional', got {wrapping!r}")
     n = p.shape[0]
     codes = support_codes(support, n)
-    if n > CHUNK:
-        parts = ((s, min(s + CHUNK, n), p[s : s + CHUNK], p_ddot[s : s + CHUNK]) for s in range(0, n, CHUNK))
+    size = chunk_size(n)
+    if size < n:
+        parts = ((s, min(s + size, n), p[s : s + size], p_ddot[s : s + size]) for s in range(0, n, size))
         return inverse_dynamics_chunks(model, n, parts, np.array(SUPPORTS)[codes], time=time, formulation=formulation,
                                        muscles=muscles, criterion=criterion, wrapping=wrapping,
                                        reserve_weight=reserve_weight, synthetic=synthetic)
@@ -147,20 +187,20 @@ def inverse_dynamics_chunks(model, n: int, chunks, support, *, time=None, worker
 
     ``chunks`` yields (start, stop, p[start:stop], p_ddot[start:stop]) covering 0..N in order (e.g.
     :func:`jumper.recordings.filtering.butterworth_chunks`). Every frame is independent, so the result equals one
-    call on the whole arrays; ``workers`` threads (default: the machine's cores, at most 4) solve chunks side by
-    side (the work is vectorized numpy, which releases the GIL) with at most ``workers`` chunks alive at a time.
+    call on the whole arrays; ``workers`` threads (default :func:`worker_count`) solve chunks side by side with at
+    most ``workers`` chunks in flight.
     """
-    import os
     import sys
     from collections import deque
     from concurrent.futures import ThreadPoolExecutor
 
     labels = np.array(SUPPORTS, dtype=object)[support_codes(support, n)]
-    workers = workers or min(os.cpu_count() or 1, 4)
+    workers = workers or worker_count()
     joined: dict = {}
     done = 0
 
     def solve(start, stop, p_part, p_ddot_part):
+        token = _IN_CHUNK.set(True)  # in this thread: solve the chunk whole
         try:
             return start, stop, inverse_dynamics(model, p_part, p_ddot_part, list(labels[start:stop]),
                                                  time=None if time is None else np.asarray(time)[start:stop],
@@ -168,6 +208,8 @@ def inverse_dynamics_chunks(model, n: int, chunks, support, *, time=None, worker
         except JumperError as exc:  # frame numbers in the message count from the chunk's first frame
             raise JumperError(f"chunk of frames {start}-{stop - 1} (frame numbers below count from {start}): "
                               f"{exc}") from None
+        finally:
+            _IN_CHUNK.reset(token)
 
     def store(start, stop, part):
         for f in fields(InverseDynamicsSolution):
@@ -181,17 +223,26 @@ def inverse_dynamics_chunks(model, n: int, chunks, support, *, time=None, worker
         if sys.stderr.isatty():  # a progress line on long inputs, only for a person watching
             print(f"\rjumper: frames {stop}/{n}", end="" if stop < n else "\n", file=sys.stderr, flush=True)
 
-    with ThreadPoolExecutor(workers) as pool:
-        pending: deque = deque()
+    def in_order(chunks):
+        nonlocal done
         for start, stop, p_part, p_ddot_part in chunks:
             if start != done:
                 raise JumperError(f"chunks must cover the frames in order: expected frame {done}, got {start}")
             done = stop
-            pending.append(pool.submit(solve, start, stop, p_part, p_ddot_part))
-            if len(pending) >= workers:
+            yield start, stop, p_part, p_ddot_part
+
+    if workers == 1:
+        for chunk in in_order(chunks):
+            store(*solve(*chunk))
+    else:
+        with ThreadPoolExecutor(workers) as pool:
+            pending: deque = deque()
+            for chunk in in_order(chunks):
+                pending.append(pool.submit(solve, *chunk))
+                if len(pending) >= workers:
+                    store(*pending.popleft().result())
+            while pending:
                 store(*pending.popleft().result())
-        while pending:
-            store(*pending.popleft().result())
     if done != n:
         raise JumperError(f"chunks covered {done} of {n} frames")
     return InverseDynamicsSolution(**joined)

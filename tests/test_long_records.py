@@ -121,6 +121,60 @@ def test_support_labels_survive_chunk_joins(model, record, monkeypatch):
     assert list(sol.support) == list(support)
 
 
+@pytest.mark.parametrize(
+    "threads, message",
+    [
+        ("2", None),  # two threads: the same results as one (frames are independent)
+        ("3", None),  # more threads than chunks in flight: the same results
+        ("zero", "JUMPER_THREADS must be a whole number of threads, got 'zero'"),  # not a number
+        ("0", "JUMPER_THREADS must be between 1 and 64, got 0"),  # out of range
+    ],
+)
+def test_threads_setting(model, record, monkeypatch, threads, message):
+    import jumper.pipeline as pipeline
+    from jumper.analysis import analyze_points
+
+    t, points = record
+    monkeypatch.setattr(pipeline, "CHUNK", 64)
+    monkeypatch.setenv("JUMPER_THREADS", "1")
+    one = analyze_points(model, t, points, "right")
+    monkeypatch.setenv("JUMPER_THREADS", threads)
+    if message:
+        with pytest.raises(jumper.JumperError, match=message):
+            analyze_points(model, t, points, "right")
+        return
+    two = analyze_points(model, t, points, "right")
+    assert np.allclose(one.muscle_forces, two.muscle_forces, rtol=0, atol=1e-9, equal_nan=True)
+    assert list(one.status) == list(two.status)
+
+
+def test_chunks_are_never_cut_again(model, monkeypatch):
+    """With threads, an input of PARALLEL_MIN..CHUNK frames is split once per thread, and each part solved whole."""
+    import jumper.pipeline as pipeline
+
+    monkeypatch.setenv("JUMPER_THREADS", "2")
+    monkeypatch.setattr(pipeline, "PARALLEL_MIN", 10)
+    assert pipeline.chunk_size(30) == 15 and pipeline.chunk_size(9) == 9
+    token = pipeline._IN_CHUNK.set(True)
+    try:
+        assert pipeline.chunk_size(30) == 30
+    finally:
+        pipeline._IN_CHUNK.reset(token)
+    seen = []
+    real = pipeline.inverse_dynamics_chunks
+
+    def spy(model, n, chunks, support, **kw):
+        seen.append(n)
+        return real(model, n, chunks, support, **kw)
+
+    monkeypatch.setattr(pipeline, "inverse_dynamics_chunks", spy)
+    from conftest import gentle_state
+
+    _, _, _, p, _, p_ddot = gentle_state(model, 30, 3)
+    sol = jumper.inverse_dynamics(model, p, p_ddot, "right")
+    assert seen == [30] and sol.n_frames == 30  # split once at the top, never inside a chunk
+
+
 def test_status_text_is_never_truncated(model, record):
     """A status written after the solve (e.g. the double-support text of ``jumper analyze``) is kept whole."""
     from jumper.analysis import analyze_points
