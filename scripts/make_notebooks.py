@@ -18,6 +18,13 @@ TRIPLE_JUMP = [
     ("md", "## Our peaks beside the paper's"),
     ("code", "from IPython.display import Markdown\nsummaries = [summarize(sol, data, name) for name in PHASES]\n"
              "Markdown(summary_table(summaries))"),
+    ("md", "## Known limits of the synthetic contacts\n\nThe flights are exact, the contacts are not yet physical: "
+           "every run lists where (heel below the runway, P sliding, centre of pressure off the foot, joint angles "
+           "outside the anatomical ranges). `scripts/contact_reach.py` and `docs/method.md` explain why."),
+    ("code", "from jumper.synthesis.contact_checks import contact_report\nfrom jumper.synthesis.ranges import "
+             "range_violations\nlines = contact_report(model, data['q'], data['support'], "
+             "data['truth_ground_reaction'], data['t'])\nlines += range_violations(model, data['q'], data['t'])\n"
+             "print('\\n'.join(lines) or 'none')"),
     ("md", "## The paper's panels, phase 3 (the jump)"),
     ("code", "import tempfile, pathlib\nfrom IPython.display import Image\nfrom jumper.synthesis.run import write_phase\n"
              "out = pathlib.Path(tempfile.mkdtemp())\nwrite_phase(sol, data, 'jump', out / 'jump')\n"
