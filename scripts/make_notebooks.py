@@ -1,4 +1,7 @@
-"""Write the notebooks from their cell sources (kept here so that they stay reviewable as code)."""
+"""Write the notebooks from their cell sources (kept here so that they stay reviewable as code).
+
+After writing, run `ruff check --fix notebooks/` (the suite lints the notebooks; the sources here are not isorted).
+"""
 
 from pathlib import Path
 
