@@ -149,3 +149,22 @@ def test_model_without_muscle_file_says_so(tmp_path, model):
     assert np.isfinite(sol.joint_torques).all()
     with pytest.raises(jumper.JumperError, match="muscle analysis unavailable"):
         geometry(bare, posture(bare))
+
+
+@pytest.mark.parametrize("wrapping", ["always", "conditional"])
+def test_drawing_polylines_follow_the_paths(model, wrapping):
+    """geometry.points (built from the span ends): origin first, insertion last; the polyline's length equals the
+    path length for straight muscles and falls short of it only by the arc-minus-chord of a wrapped one."""
+    theta = np.stack([posture(model, *angles) for angles in POSTURES])
+    geo = geometry(model, theta, wrapping=wrapping)
+    for m, (mus, pts) in enumerate(zip(model.muscles.muscles, geo.points, strict=True)):
+        assert pts.shape[0] == len(POSTURES) and pts.shape[2] == 2
+        polyline = np.linalg.norm(np.diff(pts, axis=1), axis=-1).sum(axis=1)
+        if mus.wrap is None:
+            assert np.allclose(polyline, geo.lengths[:, m], rtol=0, atol=1e-12)
+        else:
+            wrapped, straight = geo.wrapped[:, m], ~geo.wrapped[:, m]
+            # arc r*phi >= chord 2 r sin(phi/2): the polyline is never longer than the path [m]
+            assert np.all(polyline[wrapped] <= geo.lengths[wrapped, m] + 1e-12)
+            # a straight frame retraces A-B three times (A, B, A, B)
+            assert np.allclose(polyline[straight], 3 * geo.lengths[straight, m], rtol=0, atol=1e-12)

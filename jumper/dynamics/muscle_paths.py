@@ -40,15 +40,22 @@ class MuscleGeometry:
     lengths : (N, 9) path lengths [m]
     moment_arms : (N, 3, 9) hip, knee, ankle moment arms [m] (+Z)
     ends : list of 9 lists of (segment, point (N, 2), unit (N, 2)): where each span end pulls, and which way
-    points : list of 9 arrays (N, k, 2): the path polyline (for drawing)
     wrapped : (N, 9) bool, whether the support is in contact
     """
 
     lengths: np.ndarray
     moment_arms: np.ndarray
     ends: list
-    points: list
     wrapped: np.ndarray
+
+    @property
+    def points(self) -> list:
+        """The path polylines (for drawing): 9 arrays (N, k, 2), origin, tangent points, insertion [m].
+
+        Built on demand from the span ends. In a frame where a wrapping muscle runs straight its tangent points
+        stand at the insertion and the origin, so the polyline retraces the straight line (it draws the same).
+        """
+        return [np.stack([X for _, X, _ in ends], axis=1) for ends in self.ends]
 
     def B_sigma(self, model, C: np.ndarray, areas: np.ndarray) -> np.ndarray:
         """B_sigma'' (N, 42, 9): generalized force in p of each muscle per unit stress [N/Pa] (Eq. 3).
@@ -113,7 +120,7 @@ def leg_muscle_geometry(model, O, theta, side: str, wrapping: str = "always") ->
     lengths = np.zeros((n, len(muscles)))
     arms = np.zeros((n, 3, len(muscles)))
     wrapped = np.zeros((n, len(muscles)), dtype=bool)
-    all_ends, all_points = [], []
+    all_ends: list = []
     for m, mus in enumerate(muscles):
         so, si = mus.origin.segment(side), mus.insertion.segment(side)
         A = point_position(model, O, theta, so, mus.origin.xy)
@@ -123,7 +130,6 @@ def leg_muscle_geometry(model, O, theta, side: str, wrapping: str = "always") ->
             L = np.linalg.norm(B - A, axis=-1)
             u = (B - A) / L[:, None]
             ends = [(so, A, u), (si, B, -u)]
-            points = np.stack((A, B), axis=1)
         else:
             w = mus.wrap
             sw = w.segment(side)
@@ -167,7 +173,6 @@ def leg_muscle_geometry(model, O, theta, side: str, wrapping: str = "always") ->
             wgt = use[:, None].astype(float)
             ends = [(so, A, u1), (sw, P1, -u1 * wgt), (sw, P2, u2 * wgt), (si, B, -u2)]
             # straight frames: O->I span ends are (so, A, u) and (si, B, -u); u1 = u2 = u there, the support terms vanish
-            points = np.where(use[:, None, None], np.stack((A, T1, T2, B), axis=1), np.stack((A, A, B, B), axis=1))
         lengths[:, m] = L
         for k, j in enumerate((hip, knee, ankle)):
             c = j + 1
@@ -177,8 +182,7 @@ def leg_muscle_geometry(model, O, theta, side: str, wrapping: str = "always") ->
                     total += cross(X - O[:, c], u)
             arms[:, k, m] = total
         all_ends.append(ends)
-        all_points.append(points)
-    return MuscleGeometry(lengths, arms, all_ends, all_points, wrapped)
+    return MuscleGeometry(lengths, arms, all_ends, wrapped)
 
 
 def leg_segments(side: str) -> tuple[int, int, int]:
