@@ -26,7 +26,11 @@ them by metres. The violation is reported per frame in every result."""
 
 def rotate(theta: np.ndarray, xy: np.ndarray) -> np.ndarray:
     """Rotate local vectors ``xy`` (..., 2) by world angles ``theta`` (...) [rad]."""
-    c, s = np.cos(theta), np.sin(theta)
+    return _turn(np.cos(theta), np.sin(theta), xy)
+
+
+def _turn(c: np.ndarray, s: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """:func:`rotate` with the cosines and sines of the angles given (...) and local vectors xy (..., 2)."""
     return np.stack((c * xy[..., 0] - s * xy[..., 1], s * xy[..., 0] + c * xy[..., 1]), axis=-1)
 
 
@@ -71,13 +75,17 @@ def joint_and_com_positions(model, T: np.ndarray, theta: np.ndarray) -> tuple[np
 
     O_1 is the head point T. Every hinge lies where the parent's link geometry puts it.
     """
-    n = len(T)
-    O = np.empty((n, N_SEGMENTS, 2))
+    return _positions(model, T, np.cos(theta), np.sin(theta))
+
+
+def _positions(model, T: np.ndarray, c: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`joint_and_com_positions` from the cosines and sines (N, 14) of the segment angles."""
+    O = np.empty((len(T), N_SEGMENTS, 2))
     O[:, 0] = T
     for i in range(1, N_SEGMENTS):
         k = model.parent[i]
-        O[:, i] = O[:, k] + rotate(theta[:, k], model.joint_xy[i])
-    C = O + rotate(theta, np.broadcast_to(model.com_xy, O.shape))
+        O[:, i] = O[:, k] + _turn(c[:, k], s[:, k], model.joint_xy[i])
+    C = O + _turn(c, s, model.com_xy)
     return O, C
 
 
@@ -135,13 +143,7 @@ def fit_configuration(model, p: np.ndarray, tolerance: float | None = CONSTRAINT
     theta = p[:, 2::3]
     c, s = np.cos(theta), np.sin(theta)
     C_meas = np.stack((p[:, 0::3], p[:, 1::3]), axis=-1)
-    n = len(p)
-    O0 = np.empty((n, N_SEGMENTS, 2))
-    O0[:, 0] = 0.0
-    for i in range(1, N_SEGMENTS):
-        k = model.parent[i]
-        O0[:, i] = O0[:, k] + _turn(c[:, k], s[:, k], model.joint_xy[i])
-    C0 = O0 + _turn(c, s, model.com_xy)
+    O0, C0 = _positions(model, np.zeros((len(p), 2)), c, s)
     T = (C_meas - C0).mean(axis=1)
     phi = wrap_angle(theta[:, 1:] - theta[:, model.parent[1:]])
     q = q_from_angles(model, T, theta[:, 0], phi)
@@ -157,11 +159,6 @@ def fit_configuration(model, p: np.ndarray, tolerance: float | None = CONSTRAINT
             f"(tolerance {tolerance * 1e3:.0f} mm); are the columns in segment order x_C, y_C, theta?"
         )
     return q, violation, O0 + T[:, None, :], C0 + T[:, None, :]
-
-
-def _turn(c: np.ndarray, s: np.ndarray, xy: np.ndarray) -> np.ndarray:
-    """:func:`rotate` with the cosines and sines of the angles given (..., ) and local vectors xy (..., 2)."""
-    return np.stack((c * xy[..., 0] - s * xy[..., 1], s * xy[..., 0] + c * xy[..., 1]), axis=-1)
 
 
 def rigid_velocity_acceleration(model, q, v, a) -> tuple[np.ndarray, np.ndarray]:
