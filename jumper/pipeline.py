@@ -61,21 +61,28 @@ def worker_count() -> int:
 
 
 def support_codes(support, n: int) -> np.ndarray:
-    """Per-frame support codes (N,) (0 flight, 1 right, 2 left) from a label or a length-N sequence of labels."""
+    """Per-frame support codes (N,) (0 flight, 1 right, 2 left) from a label or a length-N sequence of labels.
+
+    Vectorized (one comparison per label kind), since every chunk of a long input checks its labels again.
+    """
     if isinstance(support, str):
-        labels = [support] * n
+        labels = np.full(n, support, dtype=object)
     else:
         try:
-            labels = list(support)
+            labels = support if isinstance(support, np.ndarray) else np.array(list(support), dtype=object)
         except TypeError:
             raise JumperError(f"support must be a label or a sequence of labels, got {support!r}") from None
+        if labels.ndim != 1:
+            raise JumperError(f"support must be a label or a sequence of labels, got an array of shape {labels.shape}")
         if len(labels) != n:
             raise JumperError(f"support has {len(labels)} labels for {n} frames")
-    codes = np.empty(n, dtype=int)
-    for k, label in enumerate(labels):
-        if label not in SUPPORTS:
-            raise JumperError(f"frame {k}: unknown support label {label!r} (expected one of {SUPPORTS})")
-        codes[k] = SUPPORTS.index(label)
+    codes = np.full(n, -1)
+    for code, label in enumerate(SUPPORTS):
+        codes[labels == label] = code
+    if np.any(codes < 0):
+        k = int(np.argmax(codes < 0))
+        label = labels[k].item() if isinstance(labels[k], np.generic) else labels[k]  # np.str_ -> str in the text
+        raise JumperError(f"frame {k}: unknown support label {label!r} (expected one of {SUPPORTS})")
     return codes
 
 
@@ -202,7 +209,7 @@ def inverse_dynamics_chunks(model, n: int, chunks, support, *, time=None, worker
     def solve(start, stop, p_part, p_ddot_part):
         token = _IN_CHUNK.set(True)  # in this thread: solve the chunk whole
         try:
-            return start, stop, inverse_dynamics(model, p_part, p_ddot_part, list(labels[start:stop]),
+            return start, stop, inverse_dynamics(model, p_part, p_ddot_part, labels[start:stop],
                                                  time=None if time is None else np.asarray(time)[start:stop],
                                                  **options)
         except JumperError as exc:  # frame numbers in the message count from the chunk's first frame
