@@ -126,7 +126,6 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
         p, p_ddot = coordinates_from_points(model, t, points, cutoff)
         sol = jumper.inverse_dynamics(model, p, p_ddot, single, time=t, synthetic=synthetic,
                                       reserve_weight=reserve_weight)
-    if feet is not None:
         wrenches = foot_wrenches(feet[0], feet[1], contact_points(model, p))
         tau, residual = measured_force_dynamics(model, p, p_ddot, wrenches)
         double = support == "double"
