@@ -36,14 +36,15 @@ def timing_error(reference, estimate, dt) -> dict:
     for side in ("right", "left"):
         ref = np.isin(reference, (side, "double"))
         est = np.isin(estimate, (side, "double"))
-        for start, stop in _intervals(ref):
-            hits = [(a, b) for a, b in _intervals(est) if a < stop and b > start]
+        for start, stop in intervals(ref):
+            hits = [(a, b) for a, b in intervals(est) if a < stop and b > start]
             if hits:
                 out["onset"].append((hits[0][0] - start) * dt)
                 out["end"].append((hits[-1][1] - stop) * dt)
     return {k: np.array(v) for k, v in out.items()}
 
 
-def _intervals(mask):
+def intervals(mask) -> list[tuple[int, int]]:
+    """Return the runs (start, stop) of consecutive True frames of a boolean mask (N,)."""
     edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(int), 0]))
     return list(zip(edges[::2], edges[1::2], strict=True))

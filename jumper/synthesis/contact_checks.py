@@ -22,14 +22,11 @@ HEEL_TOLERANCE = 1e-3
 
 def contacts(support: np.ndarray) -> list[tuple[str, int, int]]:
     """Return the runs (side, first frame, stop frame) of consecutive frames on the same supporting foot."""
+    from jumper.recordings.contacts import intervals
+
     support = np.asarray(support)
-    runs, start = [], 0
-    for k in range(1, len(support) + 1):
-        if k == len(support) or support[k] != support[start]:
-            if support[start] in ("right", "left"):
-                runs.append((str(support[start]), start, k))
-            start = k
-    return runs
+    runs = [(side, int(a), int(b)) for side in ("right", "left") for a, b in intervals(support == side)]
+    return sorted(runs, key=lambda run: run[1])
 
 
 def foot_landmarks(model, q: np.ndarray, side: str) -> dict[str, np.ndarray]:
