@@ -232,20 +232,16 @@ def _stages(model, n, q, v, a, p, p_ddot, base, repeat):
 
 def _peak(fn, repeat=1):
     """(median s, peak traced memory [bytes], result, min s, max s): ``repeat`` timed calls, then one traced call."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
+    median, lo, hi = timed(fn, repeat)
     tracemalloc.start()
     out = fn()
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    return float(np.median(times)), peak, out, min(times), max(times)
+    return median, peak, out, lo, hi
 
 
 def scaling(png, largest, markdown=None):
-    """Time and peak memory from 10^2 to ``largest`` frames, one run each, against the rnea loop of the same run.
+    """Time and peak memory from 10^2 to ``largest`` frames (median of 3 runs, 1 at 10^6) against the rnea loop.
 
     Stages: the determinate solve alone; the whole pipeline from a marker file (read the CSV, base points -> p,
     Butterworth, accelerations, determinate, muscle paths, static optimization, joint reactions; chunked). One-time
@@ -285,7 +281,7 @@ def scaling(png, largest, markdown=None):
             for k in range(n):
                 pin.rnea(pm, data, q[k], v[k], a[k])
 
-        rnea = float(np.median([timed(rnea_loop, 1)[0] for _ in range(repeat)]))
+        rnea = timed(rnea_loop, repeat)[0]
         det = _peak(lambda p=p, p_ddot=p_ddot: jumper.inverse_dynamics(model, p, p_ddot, "right", muscles=False),
                     repeat)
         pts = synthetic_markers(model, q)
