@@ -27,8 +27,8 @@ def leg_joint_reactions(model, side, F, ground_force, muscle_segment_forces=None
     out = np.empty((F.shape[0], 6))
     for k, j in enumerate(LEG_JOINTS[side]):
         sub = model.subtree[j + 1]
-        total = np.einsum("i,nid->nd", sub, F) - ground_force
+        total = sub @ F - ground_force
         if muscle_segment_forces is not None:
-            total -= np.einsum("i,nid->nd", sub, muscle_segment_forces)
+            total -= sub @ muscle_segment_forces
         out[:, 2 * k : 2 * k + 2] = total
     return out

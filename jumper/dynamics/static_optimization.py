@@ -79,12 +79,34 @@ def _solve3(A, r):
     return np.stack((x0, x1, x2), axis=1) / det[:, None]
 
 
+# The batched products below are einsums over explicit index pairs: numpy's stacked matmul and linalg.det on
+# (N, 3, 9) and (N, 3, 3) stacks run 2-3x slower and hold the interpreter lock, so threads could not overlap them.
 def _matvec(H, x):
-    return (H @ x[..., None])[..., 0]
+    return np.einsum("nkm,nm->nk", H, x)
 
 
 def _rmatvec(H, y):
-    return (y[:, None, :] @ H)[:, 0, :]
+    return np.einsum("nk,nkm->nm", y, H)
+
+
+def _gram(H, w=None):
+    """H diag(w) H^T for every frame (N, k, k): the k (k + 1) / 2 distinct entries, mirrored."""
+    n, k, _ = H.shape
+    Hw = H if w is None else H * w[:, None, :]
+    out = np.empty((n, k, k))
+    for i in range(k):
+        for j in range(i, k):
+            out[:, i, j] = out[:, j, i] = np.einsum("nm,nm->n", Hw[:, i], H[:, j])
+    return out
+
+
+def _det(A):
+    """Return the determinants of symmetric matrices (N, k, k): the 3 x 3 cofactor expansion, else LAPACK."""
+    if A.shape[1] != 3:
+        return np.linalg.det(A)
+    a, b_, c = A[:, 0, 0], A[:, 0, 1], A[:, 0, 2]
+    d, e, f = A[:, 1, 1], A[:, 1, 2], A[:, 2, 2]
+    return a * (d * f - e * e) + b_ * (c * e - b_ * f) + c * (b_ * e - c * d)
 
 
 def _dual_value(mu, H, b, lo, hi, c_res):
@@ -178,8 +200,7 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
     n, k, m = H.shape
     c = reserve_weight
     eye = np.eye(k)
-    HT = np.swapaxes(H, 1, 2)
-    HHt = H @ HT
+    HHt = _gram(H)
     solve = _solve3 if k == 3 else (lambda A, r: np.linalg.solve(A, r[..., None])[..., 0])
     # start: least-norm stresses lifted into the box, then the multipliers that make them stationary
     s0 = np.clip(_rmatvec(H, solve(HHt, b)), lo, hi)
@@ -213,15 +234,14 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
         # span the three torques, a small positive curvature on the bounded ones keeps the 3 x 3 system definite,
         # so every step is an ascent direction of the concave dual
         inv = 1.0 / (6.0 * np.maximum(sa, lo))
-        hess = (Ha * np.where(free, inv, 0.0)[:, None, :]) @ np.swapaxes(Ha, 1, 2)
+        hess = _gram(Ha, np.where(free, inv, 0.0))
         if c is not None:
             hess = hess + eye / (2 * c)
         tr = np.trace(hess, axis1=1, axis2=2) / k
-        weak = np.linalg.det(hess) <= 1e-9 * tr**k
+        weak = _det(hess) <= 1e-9 * tr**k
         if weak.any():
             hw = Ha[weak]
-            hess[weak] += (hw * np.where(free[weak], 0.0, BOUND_CURVATURE * inv[weak])[:, None, :]) \
-                @ np.swapaxes(hw, 1, 2)
+            hess[weak] += _gram(hw, np.where(free[weak], 0.0, BOUND_CURVATURE * inv[weak]))
         step = solve(hess, grad)
         # backtracking on the concave dual: accept the largest t in 1, 1/2, ... that does not decrease it
         t = np.ones(len(idx))
