@@ -214,21 +214,23 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
     scale = 1.0 + np.abs(b).max(axis=1)
     certified = np.zeros(n, dtype=bool)
     idx = np.arange(n)
+    # the frames still iterating, compacted only when some have finished (no gather while all are running)
+    Ha, sa, mua, ba, ga, sc = H, s, mu, b, g, scale
     for _ in range(max_iter):
-        Ha, sa, mua, ba = H[idx], s[idx], mu[idx], b[idx]
         rho = mua / (2 * c) if c is not None else 0.0
         grad = ba - _matvec(Ha, sa) - rho
-        keep = np.abs(grad).max(axis=1) > tol * scale[idx]
+        keep = np.abs(grad).max(axis=1) > tol * sc
         if c is None:
             # Farkas certificate: mu^T b > max over the box of mu^T H sigma proves that no stress can do it
             w = _rmatvec(Ha, mua)
             reach = np.sum(np.maximum(lo * w, hi * w), axis=1)
-            proof = keep & (np.sum(mua * ba, axis=1) - reach > 1e-9 * np.abs(mua).max(axis=1) * scale[idx])
+            proof = keep & (np.sum(mua * ba, axis=1) - reach > 1e-9 * np.abs(mua).max(axis=1) * sc)
             certified[idx[proof]] = True
             keep &= ~proof
         if not keep.any():
             break
-        idx, Ha, sa, mua, ba, grad = idx[keep], Ha[keep], sa[keep], mua[keep], ba[keep], grad[keep]
+        if not keep.all():
+            idx, Ha, sa, mua, ba, ga, sc, grad = (x[keep] for x in (idx, Ha, sa, mua, ba, ga, sc, grad))
         free = (sa > lo) & (sa < hi)
         # semismooth Newton: at a bound the box minimizer is flat (derivative 0); where the free stresses do not
         # span the three torques, a small positive curvature on the bounded ones keeps the 3 x 3 system definite,
@@ -245,7 +247,6 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
         step = solve(hess, grad)
         # backtracking on the concave dual: accept the largest t in 1, 1/2, ... that does not decrease it
         t = np.ones(len(idx))
-        ga = g[idx]
         mu_new = mua + step
         g_new, s_new = _dual_value(mu_new, Ha, ba, lo, hi, c)
         for _ in range(40):
@@ -257,6 +258,7 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
             g_try, s_try = _dual_value(mu_try, Ha[bad], ba[bad], lo, hi, c)
             mu_new[bad], g_new[bad], s_new[bad] = mu_try, g_try, s_try
         mu[idx], g[idx], s[idx] = mu_new, g_new, s_new
+        mua, ga, sa = mu_new, g_new, s_new
         iterations[idx] += 1
     reserve = mu / (2 * c) if c is not None else np.zeros((n, k))
     primal, dual = kkt_residuals(H, b, s, mu, lo, hi, reserve if c is not None else None)
