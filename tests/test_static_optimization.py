@@ -188,3 +188,27 @@ def test_warm_started_series_equals_cold_starts(model, smooth_series, order):
     if order == "time":
         # the point of it: frames next to a solved neighbour converge in fewer Newton iterations
         assert np.median(warm.iterations[ok]) < np.median(cold.iterations[ok])
+
+
+@pytest.mark.parametrize(
+    ("k", "weighted"),
+    [
+        (3, False),  # the legs' case: 3 torques, H H^T (the least-norm start)
+        (3, True),  # H diag(w) H^T, the Newton step's curvature; determinant by the cofactor formula
+        (2, True),  # any other size: the same pairs, determinant by LAPACK
+    ],
+)
+def test_batched_gram_and_determinant_match_numpy(k, weighted):
+    """The hand-written batched products equal numpy's stacked matmul and linalg.det to round-off."""
+    from jumper.dynamics.static_optimization import _det, _gram, _matvec, _rmatvec
+
+    rng = np.random.default_rng(7)
+    H = rng.normal(size=(50, k, 9))
+    w = rng.uniform(0.5, 2.0, size=(50, 9)) if weighted else None
+    G = _gram(H, w)
+    expected = (H * (1.0 if w is None else w[:, None, :])) @ np.swapaxes(H, 1, 2)
+    assert np.abs(G - expected).max() < 1e-12 * np.abs(expected).max()
+    assert np.allclose(_det(G), np.linalg.det(expected), rtol=1e-11, atol=0.0)
+    x, y = rng.normal(size=(50, 9)), rng.normal(size=(50, k))
+    assert np.allclose(_matvec(H, x), (H @ x[..., None])[..., 0], rtol=1e-13, atol=1e-13)
+    assert np.allclose(_rmatvec(H, y), (y[:, None, :] @ H)[:, 0, :], rtol=1e-13, atol=1e-13)
