@@ -177,7 +177,7 @@ def test_warm_started_series_equals_cold_starts(model, smooth_series, order):
     ms = model.muscles
     lo, hi = ms.stress_min / 1e6, ms.stress_max / 1e6
     cold = solve_cubic(H, b, lo, hi)
-    warm = solve_cubic_series(H, b, lo, hi)
+    warm = solve_cubic_series(H, b, lo, hi, min_frames=32)  # 600 frames: below the default WARM_MIN, so lowered
     assert list(warm.status) == list(cold.status)
     ok = cold.status == "ok"
     assert ok.sum() > 500  # the slow motion is mostly within the muscles' capacity
@@ -188,6 +188,23 @@ def test_warm_started_series_equals_cold_starts(model, smooth_series, order):
     if order == "time":
         # the point of it: frames next to a solved neighbour converge in fewer Newton iterations
         assert np.median(warm.iterations[ok]) < np.median(cold.iterations[ok])
+
+
+def test_short_series_are_solved_cold_in_one_call(model, smooth_series, monkeypatch):
+    """Below WARM_MIN frames the series is one cold call (cheaper there); at or above it, the warm levels run."""
+    import jumper.dynamics.static_optimization as so
+
+    H, b = smooth_series
+    ms = model.muscles
+    lo, hi = ms.stress_min / 1e6, ms.stress_max / 1e6
+    calls = []
+    real = so.solve_cubic
+    monkeypatch.setattr(so, "solve_cubic", lambda H, b, *a, **k: calls.append(len(b)) or real(H, b, *a, **k))
+    so.solve_cubic_series(H, b, lo, hi)
+    assert calls == [len(b)]  # 600 < WARM_MIN: one cold call on every frame
+    calls.clear()
+    so.solve_cubic_series(H, b, lo, hi, min_frames=len(b))
+    assert calls == [len(b) // 8 + (len(b) % 8 > 0), len(b) - (len(b) // 8 + (len(b) % 8 > 0))]  # coarse, then rest
 
 
 @pytest.mark.parametrize(

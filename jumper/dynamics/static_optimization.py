@@ -34,6 +34,10 @@ BOUND_CURVATURE = 1e-6
 """Relative curvature given to stresses at a bound in the Newton matrix (see :func:`solve_cubic`)."""
 WARM_STRIDE = 8
 """Every 8th frame is solved before its neighbours, which start from its multipliers (:func:`solve_cubic_series`)."""
+WARM_MIN = 1500
+"""Frames from which :func:`solve_cubic_series` warm-starts; shorter series are solved cold in one call, which costs
+less there (measured on smooth motion, warm against cold: 31 / 22 us/frame at 200 frames, 17 / 15 at 1000, 13 / 15
+at 2000, 9 / 11 at 5000)."""
 
 
 @dataclass
@@ -143,17 +147,19 @@ def _feasible(H, b, lo, hi) -> bool:
     return res.status == 0
 
 
-def solve_cubic_series(H, b, lo, hi, reserve_weight=None, stride=WARM_STRIDE) -> StaticOptimizationResult:
+def solve_cubic_series(H, b, lo, hi, reserve_weight=None, stride=WARM_STRIDE,
+                       min_frames=WARM_MIN) -> StaticOptimizationResult:
     """:func:`solve_cubic` on frames in time order, warm-started from their neighbours (same solutions).
 
     Every ``stride``-th frame is solved first (recursively, the same way), and each other frame starts Newton from
     the multipliers of the nearest of those, if it solved "ok" and its torques are within 20 % of the frame's (a
     cold start otherwise; when most frames are unlike their neighbour, e.g. random states, all start cold). On
     smooth motion the dual optimum moves little between frames, so most converge in 3 iterations instead of 6-8; each
-    frame still meets the same KKT tolerance, so the result agrees with cold starts to that tolerance.
+    frame still meets the same KKT tolerance, so the result agrees with cold starts to that tolerance. Series (and
+    coarse levels) shorter than ``min_frames`` are solved cold in one call.
     """
     n = len(b)
-    if n < 4 * stride:
+    if n < max(min_frames, 4 * stride):
         return solve_cubic(H, b, lo, hi, reserve_weight)
     coarse = np.arange(0, n, stride)
     nearest = np.minimum(np.rint(np.arange(n) / stride).astype(int), len(coarse) - 1)
@@ -163,7 +169,7 @@ def solve_cubic_series(H, b, lo, hi, reserve_weight=None, stride=WARM_STRIDE) ->
     unlike = np.abs(b[rest] - b_near).max(axis=1) > 0.2 * (1.0 + np.abs(b_near).max(axis=1))
     if unlike.mean() > 0.5:  # not a smooth series (e.g. random states): one cold solve costs less
         return solve_cubic(H, b, lo, hi, reserve_weight)
-    first = solve_cubic_series(H[coarse], b[coarse], lo, hi, reserve_weight, stride)
+    first = solve_cubic_series(H[coarse], b[coarse], lo, hi, reserve_weight, stride, min_frames)
     mu0 = np.where((first.status == "ok")[:, None], first.mu, np.nan)[nearest[rest]]
     mu0[unlike] = np.nan
     second = solve_cubic(H[rest], b[rest], lo, hi, reserve_weight, mu0=mu0)
