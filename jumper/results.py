@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import csv
-import io
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -11,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from jumper.model.loading import GRAVITY
+from jumper.recordings.writers import write_rows, write_storage
 
 
 @dataclass
@@ -162,14 +161,8 @@ class InverseDynamicsSolution:
         cols = dict(self.columns())
         cols["support"] = np.array([SUPPORTS.index(s) for s in self.support], dtype=float)
         cols["status"] = np.isin(self.status, ("ok", "flight")).astype(float)
-        names = list(cols)
-        with path.open("w", encoding="utf-8") as fh:
-            fh.write(f"{path.stem}\nversion=1\nnRows={self.n_frames}\nnColumns={len(names)}\ninDegrees=no\n")
-            if self.synthetic:
-                fh.write("comment=SYNTHETIC motion (jumper.synthesis), not a measurement\n")
-            fh.write("endheader\n" + "\t".join(names) + "\n")
-            _write_rows(fh, [np.asarray(cols[n], dtype=float) for n in names], "\t")
-        return path
+        comment = "SYNTHETIC motion (jumper.synthesis), not a measurement" if self.synthetic else None
+        return write_storage(path, list(cols), list(cols.values()), comment=comment)
 
     def to_csv(self, path: str | Path) -> Path:
         """Write ``columns()`` to a CSV file (SI units; a first comment line says when the input is synthetic)."""
@@ -180,29 +173,5 @@ class InverseDynamicsSolution:
             if self.synthetic:
                 fh.write("# SYNTHETIC motion (jumper.synthesis), not a measurement\n")
             fh.write(",".join(names) + "\n")
-            _write_rows(fh, [cols[n] for n in names], ",")
+            write_rows(fh, [cols[n] for n in names], ",")
         return path
-
-
-def _write_rows(fh, columns: list[np.ndarray], sep: str, block: int = 10_000) -> None:
-    """Write N rows of ``columns`` (each (N,)): numbers as ``%.9g``, text quoted as the csv module would.
-
-    One format string per row and the columns turned into Python lists a block at a time: 2.5x faster than a
-    csv.writer fed per-value f-strings (measured 21 against 52 us per 37-column row), with the same text.
-    """
-    text = [c.dtype.kind in "OUS" for c in columns]
-    fmt = sep.join("%s" if t else "%.9g" for t in text) + "\n"
-    quoted: dict[str, str] = {}
-
-    def quote(value) -> str:
-        if value not in quoted:
-            buffer = io.StringIO()
-            csv.writer(buffer, lineterminator="").writerow([value])
-            quoted[value] = buffer.getvalue()
-        return quoted[value]
-
-    n = len(columns[0]) if columns else 0
-    for start in range(0, n, block):
-        parts = [[quote(v) for v in c[start : start + block]] if t else c[start : start + block].astype(float).tolist()
-                 for c, t in zip(columns, text, strict=True)]
-        fh.write("".join(fmt % row for row in zip(*parts, strict=True)))

@@ -249,3 +249,45 @@ def test_results_csv_quotes_text_and_round_trips(model, record, tmp_path):
             continue
         back = np.array([float(r[header.index(name)]) for r in body])
         assert np.allclose(back, column, rtol=1e-8, atol=0, equal_nan=True), name
+
+
+@pytest.mark.parametrize(
+    ("number", "in_degrees", "comment", "rtol"),
+    [
+        ("%.9g", False, None, 1e-8),  # results.sto: 9 significant digits
+        ("%.15g", True, "SYNTHETIC test", 1e-14),  # the coordinates handed to OpenSim: the doubles to round-off
+    ],
+)
+def test_storage_files_read_back(tmp_path, number, in_degrees, comment, rtol):
+    """write_storage -> read_mot gives the columns back; the header states rows, columns, degrees and comment."""
+    from jumper.recordings.readers import read_mot
+    from jumper.recordings.writers import write_storage
+
+    rng = np.random.default_rng(11)
+    t = np.arange(40) / 100.0
+    cols = rng.normal(scale=300.0, size=(3, 40))
+    path = write_storage(tmp_path / "x.sto", ["time", "a", "b", "c"], [t, *cols], name="jumper", number=number,
+                         in_degrees=in_degrees, comment=comment)
+    head = path.read_text(encoding="utf-8").split("endheader")[0].splitlines()
+    assert head[:5] == ["jumper", "version=1", "nRows=40", "nColumns=4", f"inDegrees={'yes' if in_degrees else 'no'}"]
+    assert (f"comment={comment}" in head) == (comment is not None)
+    t_back, back = read_mot(path)
+    assert np.allclose(t_back, t, rtol=rtol, atol=0)
+    for name, column in zip("abc", cols, strict=True):
+        assert np.allclose(back[name], column, rtol=rtol, atol=0), name
+
+
+def test_marker_csv_fixed_decimals_and_labels(tmp_path):
+    """Markers are written with 6 decimals of time, 7 of coordinates, LF line ends, and read back to that."""
+    rng = np.random.default_rng(12)
+    t = np.arange(25) / 200.0
+    pts = {"a": rng.normal(size=(25, 2)), "b": rng.normal(size=(25, 2))}
+    support = np.where(np.arange(25) < 10, "right", "flight")
+    path = markers_csv.write_markers_csv(tmp_path / "m.csv", t, pts, support, "SYNTHETIC test")
+    raw = path.read_bytes()
+    assert b"\r" not in raw and raw.splitlines()[2].decode().split(",")[1] == f"{pts['a'][0, 0]:.7f}"
+    t_back, back, sup_back, comment = markers_csv.read_markers_csv(path)
+    assert comment == "SYNTHETIC test" and list(sup_back) == list(support)
+    assert np.abs(t_back - t).max() <= 5e-7
+    for name in pts:
+        assert np.abs(back[name] - pts[name]).max() <= 5e-8 + 1e-15

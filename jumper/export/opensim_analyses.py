@@ -24,16 +24,9 @@ from jumper.export.biorbd_model import from_pinocchio_order
 from jumper.export.opensim_model import add_muscle_paths, build_opensim_model, coordinate_names
 from jumper.model.names import LEG_JOINTS
 from jumper.recordings.readers import read_mot
+from jumper.recordings.writers import write_storage
 
 CONVERGENCE = 1e-8  # OpenSim StaticOptimization convergence criterion (its default is 1e-4)
-
-
-def _write_storage(path: Path, name: str, labels: list[str], t: np.ndarray, columns: np.ndarray, in_degrees: bool):
-    """Write an OpenSim storage (.mot) file: header, then time and the columns."""
-    lines = [name, "version=1", f"nRows={len(t)}", f"nColumns={len(labels) + 1}",
-             f"inDegrees={'yes' if in_degrees else 'no'}", "endheader", "\t".join(["time", *labels])]
-    lines += ["\t".join(f"{x:.15g}" for x in (t[k], *columns[k])) for k in range(len(t))]
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
 def build_static_optimization_model(model, side: str):
@@ -97,7 +90,7 @@ def run_opensim(model, t, q, ground_reaction, P, side: str, work_dir, convergenc
     rotational = np.array([not n.endswith(("_tx", "_ty")) for n in names])
     qdeg = np.where(rotational[None], np.degrees(qp), qp)
     coords_file = work / "coordinates.mot"
-    _write_storage(coords_file, "coordinates", names, t, qdeg, in_degrees=True)
+    write_storage(coords_file, ["time", *names], [t, *qdeg.T], name="coordinates", in_degrees=True, number="%.15g")
 
     foot = model.segment_names[LEG_JOINTS[side][2] + 1]
     zeros = np.zeros(len(t))
@@ -106,7 +99,7 @@ def run_opensim(model, t, q, ground_reaction, P, side: str, work_dir, convergenc
     labels = ["ground_force_vx", "ground_force_vy", "ground_force_vz", "ground_force_px", "ground_force_py",
               "ground_force_pz", "ground_torque_x", "ground_torque_y", "ground_torque_z"]
     grf_file = work / "ground_reaction.mot"
-    _write_storage(grf_file, "ground_reaction", labels, t, grf, in_degrees=False)
+    write_storage(grf_file, ["time", *labels], [t, *grf.T], name="ground_reaction", number="%.15g")
     loads = osim.ExternalLoads()
     ef = osim.ExternalForce()
     ef.setName("ground")

@@ -16,20 +16,25 @@ from jumper.errors import JumperError
 
 
 def write_markers_csv(path, t, points: dict, support=None, comment: str | None = None) -> Path:
-    """Write base points {name: (N, 2)} [m] at times t (N,) [s], with an optional support column."""
+    """Write base points {name: (N, 2)} [m] at times t (N,) [s], with an optional support column.
+
+    Times with 6 decimals, coordinates with 7 (0.1 um), lines ended by LF.
+    """
+    from jumper.recordings.writers import write_rows
+
     path = Path(path)
     names = list(points)
+    columns = [np.asarray(t, dtype=float)] + [np.asarray(points[n], dtype=float)[:, c] for n in names for c in (0, 1)]
+    formats = ["%.6f"] + ["%.7f"] * (2 * len(names))
+    if support is not None:
+        columns.append(np.asarray(support, dtype=str))
+        formats.append("%s")
     with path.open("w", newline="", encoding="utf-8") as fh:
         if comment:
             fh.write(f"# {comment}\n")
-        w = csv.writer(fh)
         header = ["time"] + [f"{n}_{c}" for n in names for c in ("x", "y")] + (["support"] if support is not None else [])
-        w.writerow(header)
-        for k in range(len(t)):
-            row = [f"{t[k]:.6f}"] + [f"{points[n][k, c]:.7f}" for n in names for c in (0, 1)]
-            if support is not None:
-                row.append(support[k])
-            w.writerow(row)
+        fh.write(",".join(header) + "\n")
+        write_rows(fh, columns, ",", formats)
     return path
 
 
