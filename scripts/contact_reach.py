@@ -31,17 +31,17 @@ def reach(model, samples: int, seed: int, heights=(0.80, 0.85, 0.90, 0.95)):
     from jumper.model.names import LEG_JOINTS, LEG_SEGMENTS
     from jumper.model.postures import sole_angle
     from jumper.synthesis.ranges import RANGES
-    from jumper.synthesis.triple_jump import Plan, _event_times, _Keyframes
+    from jumper.synthesis.triple_jump import technique_keyframes
 
     rng = np.random.default_rng(seed)
     deg = np.pi / 180
-    keyframes = _Keyframes(model, _event_times(Plan(), Plan().first_guess_flights))
+    keyframes = technique_keyframes(model)
     hip, knee, ankle = LEG_JOINTS["right"]
     foot = LEG_SEGMENTS["right"][2]
     offsets = {}
     opening = 0.0
     for event in ("TD1", "TO1"):
-        phi = np.tile(keyframes.values[event], (samples, 1))
+        phi = np.tile(keyframes[event], (samples, 1))
         phi[:, hip] = rng.uniform(*RANGES["hip"], samples) * deg
         phi[:, knee] = -rng.uniform(0.0, 30.0, samples) * deg
         phi[:, ankle] = sole_angle(model, "right") + np.pi / 2 + rng.uniform(*RANGES["ankle"], samples) * deg

@@ -138,6 +138,16 @@ class _Keyframes:
         return out
 
 
+def technique_keyframes(model, plan: Plan | None = None) -> dict[str, np.ndarray]:
+    """Return the technique's hinge angles (13,) [rad, +Z, paper order] at each event, before any solving.
+
+    First-guess event times; for feasibility studies of the postures (``scripts/contact_reach.py``).
+    """
+    plan = plan or Plan()
+    keyframes = _Keyframes(model, _event_times(plan, plan.first_guess_flights))
+    return {event: values.copy() for event, values in keyframes.values.items()}
+
+
 def _event_times(plan, flights):
     t = {"START": 0.0, "TD1": plan.approach_time}
     t["TO1"] = t["TD1"] + plan.contact_times[0]
