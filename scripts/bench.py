@@ -241,7 +241,7 @@ def _peak(fn, repeat=1):
 
 
 def scaling(png, largest, markdown=None):
-    """Time and peak memory from 10^2 to ``largest`` frames (median of 3 runs, 1 at 10^6) against the rnea loop.
+    """Time and peak memory from 10^2 to ``largest`` frames (median of 5 runs to 10^4, 3 at 10^5, 1 at 10^6) against rnea.
 
     Stages: the determinate solve alone; the whole pipeline from a marker file (read the CSV, base points -> p,
     Butterworth, accelerations, determinate, muscle paths, static optimization, joint reactions; chunked). One-time
@@ -275,7 +275,7 @@ def scaling(png, largest, markdown=None):
         t, q, v, a = smooth_single_support(model, duration=n / 200.0, rate=200.0, seed=4)
         p = p_from_q(model, q)
         _, p_ddot = rigid_velocity_acceleration(model, q, v, a)
-        repeat = 3 if n <= 100_000 else 1  # median of 3 below 10^6 frames (one run of 10^6 takes about a minute)
+        repeat = 5 if n <= 10_000 else 3 if n <= 100_000 else 1  # short runs are noisier; one run of 10^6 takes ~40 s
 
         def rnea_loop(n=n, q=q, v=v, a=a):
             for k in range(n):
@@ -316,7 +316,7 @@ def scaling(png, largest, markdown=None):
     ax2.set_xlabel("frames")
     ax2.set_ylabel("peak traced memory [MB]")
     ax2.legend(fontsize=8)
-    fig.suptitle("jumper scaling (SYNTHETIC slow single-support motion, 200 Hz, median of 3 runs, 1 at 10^6)")
+    fig.suptitle("jumper scaling (SYNTHETIC slow single-support motion, 200 Hz, median of 5 runs to 10^4, 3 at 10^5, 1 at 10^6)")
     fig.tight_layout()
     fig.savefig(png, dpi=100)
     lines = ["", "## Scaling (`python scripts/bench.py --scaling docs/benchmarks_scaling.png`)", "",
