@@ -159,24 +159,27 @@ def _rotated_about_P(model, q, alpha):
 
 
 @pytest.mark.parametrize(
-    "alpha_deg, slide, cop, expected",
+    "alpha_deg, slide, cop, push, expected",
     [
-        (0.0, 0.0, -0.10, []),  # planted, level sole, COP 10 cm behind P: physical, nothing to report
+        (0.0, 0.0, -0.10, 0.0, []),  # planted, level sole, COP 10 cm behind P: physical, nothing to report
         # toe up by 10 deg about P: the heel (|P - heel| = 0.2099 m along the sole) sinks 0.2099 sin 10 = 36 mm
-        (10.0, 0.0, -0.10, ["heel 36 mm below the runway"]),
-        (-10.0, 0.0, -0.10, []),  # toe down (heel off): the heel rises, nothing to report
-        (0.0, 0.25, -0.10, ["P slides 250 mm"]),  # the whole body carried 0.25 m forward over the contact
-        (0.0, 0.0, 0.50, ["centre of pressure off the foot in 5 of 5"]),  # COP 0.5 m ahead of P: beyond the toe
-        (0.0, 0.0, -0.30, ["centre of pressure off the foot in 5 of 5"]),  # 0.3 m behind P: beyond the heel
+        (10.0, 0.0, -0.10, 0.0, ["heel 36 mm below the runway"]),
+        (-10.0, 0.0, -0.10, 0.0, []),  # toe down (heel off): the heel rises, nothing to report
+        # the whole body carried 0.25 m forward over the contact, no horizontal force: friction 0 needed
+        (0.0, 0.25, -0.10, 0.0, ["P slides 250 mm along the runway (a friction coefficient |R_x| / R_y of up to 0.00"]),
+        # the same slide braked by R_x = -1.5 BW under R_y = 3 BW: the ground must supply |R_x| / R_y = 0.50
+        (0.0, 0.25, -0.10, -1.5, ["P slides 250 mm along the runway (a friction coefficient |R_x| / R_y of up to 0.50"]),
+        (0.0, 0.0, 0.50, 0.0, ["centre of pressure off the foot in 5 of 5"]),  # COP 0.5 m ahead of P: beyond the toe
+        (0.0, 0.0, -0.30, 0.0, ["centre of pressure off the foot in 5 of 5"]),  # 0.3 m behind P: beyond the heel
     ],
 )
-def test_contact_report_hand_cases(model, planted, alpha_deg, slide, cop, expected):
+def test_contact_report_hand_cases(model, planted, alpha_deg, slide, cop, push, expected):
     from jumper.synthesis.contact_checks import contact_report
 
     q = _rotated_about_P(model, planted, np.radians(alpha_deg))
     q[:, 0] += np.linspace(0.0, slide, len(q))
     R_y = 3 * model.weight
-    lam = np.tile([0.0, R_y, cop * R_y], (len(q), 1))  # M_P = (x_COP - x_P) R_y
+    lam = np.tile([push * model.weight, R_y, cop * R_y], (len(q), 1))  # M_P = (x_COP - x_P) R_y
     lines = contact_report(model, q, ["right"] * len(q), lam)
     assert len(lines) == len(expected)
     for line, text in zip(lines, expected, strict=True):

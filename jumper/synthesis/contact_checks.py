@@ -3,7 +3,8 @@
 Three checks per contact (a run of frames with the same supporting foot), reported rather than enforced:
 
 * the heel below the runway: the heel landmark's height y_heel < -1 mm (the foot rotated toe-up about P);
-* P sliding: the horizontal travel of P during the contact (a planted foot does not slide);
+* P sliding: the horizontal travel of P during the contact (a planted foot does not slide), and the friction
+  coefficient |R_x| / R_y the ground would need while P moves under load;
 * the centre of pressure off the foot: the ground reaction reduced to P (R_x, R_y, M_P; Blajer 2013 Sect. 2)
   acts on the runway at x_COP = x_P + M_P / R_y, which must lie between the heel and the toe landmarks'
   horizontal positions (checked where R_y > 0.1 body weights, so that the ratio means something).
@@ -18,6 +19,8 @@ from jumper.model.names import LEG_SEGMENTS
 
 HEEL_TOLERANCE = 1e-3
 """Heel depth [m] below which the heel counts as under the runway (1 mm: well above round-off)."""
+SLIDE_STEP = 1e-6
+"""Travel of P between two frames [m] above which P counts as moving (1 um: well above round-off)."""
 
 
 def contacts(support: np.ndarray) -> list[tuple[str, int, int]]:
@@ -63,7 +66,16 @@ def contact_report(model, q: np.ndarray, support, ground_reaction: np.ndarray | 
                          f"({int(below.sum())} of {b - a} frames)")
         slide = float(np.ptp(marks["P"][:, 0]))
         if slide > HEEL_TOLERANCE:
-            lines.append(f"{label}: P slides {slide * 1e3:.0f} mm along the runway")
+            text = f"{label}: P slides {slide * 1e3:.0f} mm along the runway"
+            if ground_reaction is not None:
+                step = np.abs(np.diff(marks["P"][:, 0])) > SLIDE_STEP
+                moving = np.r_[step, False] | np.r_[False, step]
+                R_x, R_y = ground_reaction[a:b, 0], ground_reaction[a:b, 1]
+                held = moving & (R_y > 0.1 * model.weight)
+                if held.any():
+                    text += (f" (a friction coefficient |R_x| / R_y of up to {np.max(np.abs(R_x[held]) / R_y[held]):.2f}"
+                             " while it moves)")
+            lines.append(text)
         if ground_reaction is not None:
             R_y, M_P = ground_reaction[a:b, 1], ground_reaction[a:b, 2]
             loaded = R_y > 0.1 * model.weight

@@ -11,8 +11,9 @@ The keyframes that make the phases meet are solved, not guessed:
 * at every touch-down (a shooting problem over the flight), the flight time and the landing knee rate and
   acceleration put P on the ground with zero vertical velocity and acceleration. A planted foot cannot take the
   horizontal speed of a body at 7 m/s without an impact, so the ball of the foot lands sliding forward and is
-  brought to rest on the board within the first 30 % of the contact (a C2 quintic); the test suite checks that
-  the computed reaction then opposes the slide within a friction cone. There is no impact: smoothed kinematics
+  brought to rest on the board within the first 30 % of the contact (a C2 quintic). The computed reaction then
+  opposes the slide (R_x <= 0) but needs a friction coefficient of up to ~2.4, far above a spike on a track
+  (reported by :mod:`jumper.synthesis.contact_checks`). There is no impact: smoothed kinematics
   could not show one anyway (Blajer 2013 Sect. 4.4), and the reaction rises from zero.
 
 The whole motion is therefore C2, and its ground truth (ground reaction, joint torques) comes from Pinocchio's
