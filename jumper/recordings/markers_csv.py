@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from jumper.errors import JumperError
+from jumper.recordings.writers import write_rows
 
 
 def write_markers_csv(path, t, points: dict, support=None, comment: str | None = None) -> Path:
@@ -20,8 +21,6 @@ def write_markers_csv(path, t, points: dict, support=None, comment: str | None =
 
     Times with 6 decimals, coordinates with 7 (0.1 um), lines ended by LF.
     """
-    from jumper.recordings.writers import write_rows
-
     path = Path(path)
     names = list(points)
     columns = [np.asarray(t, dtype=float)] + [np.asarray(points[n], dtype=float)[:, c] for n in names for c in (0, 1)]
