@@ -64,21 +64,20 @@ def contact_report(model, q: np.ndarray, support, ground_reaction: np.ndarray | 
             k = int(np.argmin(heel_y))
             lines.append(f"{label}: heel {-heel_y[k] * 1e3:.0f} mm below the runway at {where(a + k)} "
                          f"({int(below.sum())} of {b - a} frames)")
+        if ground_reaction is not None:
+            R_x, R_y, M_P = ground_reaction[a:b].T
+            loaded = R_y > 0.1 * model.weight
         slide = float(np.ptp(marks["P"][:, 0]))
         if slide > HEEL_TOLERANCE:
             text = f"{label}: P slides {slide * 1e3:.0f} mm along the runway"
             if ground_reaction is not None:
                 step = np.abs(np.diff(marks["P"][:, 0])) > SLIDE_STEP
-                moving = np.r_[step, False] | np.r_[False, step]
-                R_x, R_y = ground_reaction[a:b, 0], ground_reaction[a:b, 1]
-                held = moving & (R_y > 0.1 * model.weight)
+                held = loaded & (np.r_[step, False] | np.r_[False, step])  # loaded while P moves
                 if held.any():
                     text += (f" (a friction coefficient |R_x| / R_y of up to {np.max(np.abs(R_x[held]) / R_y[held]):.2f}"
                              " while it moves)")
             lines.append(text)
         if ground_reaction is not None:
-            R_y, M_P = ground_reaction[a:b, 1], ground_reaction[a:b, 2]
-            loaded = R_y > 0.1 * model.weight
             offset = np.where(loaded, M_P / np.where(loaded, R_y, 1.0), 0.0)  # x_COP - x_P [m]
             back = marks["heel"][:, 0] - marks["P"][:, 0]
             front = marks["toe"][:, 0] - marks["P"][:, 0]
