@@ -155,11 +155,11 @@ class InverseDynamicsSolution:
 
         ``support`` is written as 0 flight, 1 right, 2 left and ``status`` as 1 when "ok" or "flight", else 0.
         """
-        from jumper.model.names import SUPPORTS
+        from jumper.pipeline import support_codes
 
         path = Path(path)
         cols = dict(self.columns())
-        cols["support"] = np.array([SUPPORTS.index(s) for s in self.support], dtype=float)
+        cols["support"] = support_codes(self.support, self.n_frames).astype(float)
         cols["status"] = np.isin(self.status, ("ok", "flight")).astype(float)
         comment = "SYNTHETIC motion (jumper.synthesis), not a measurement" if self.synthetic else None
         return write_storage(path, list(cols), list(cols.values()), comment=comment)

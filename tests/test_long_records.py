@@ -291,3 +291,18 @@ def test_marker_csv_fixed_decimals_and_labels(tmp_path):
     assert np.abs(t_back - t).max() <= 5e-7
     for name in pts:
         assert np.abs(back[name] - pts[name]).max() <= 5e-8 + 1e-15
+
+
+def test_results_sto_codes_support_and_status(model, record, tmp_path):
+    """results.sto writes support as 0 flight / 1 right / 2 left and status as 1 for "ok" or "flight", else 0."""
+    from jumper.analysis import analyze_points
+    from jumper.recordings.readers import read_mot
+
+    t, points = record
+    support = np.array(["right"] * 10 + ["flight"] * 5 + ["left"] * 5)
+    sol = analyze_points(model, t[:20], {k: v[:20] for k, v in points.items()}, support, synthetic=True)
+    sol.status[3] = "not converged"
+    _, cols = read_mot(sol.to_sto(tmp_path / "results.sto"))
+    assert list(cols["support"]) == [1.0] * 10 + [0.0] * 5 + [2.0] * 5
+    expected = np.isin(sol.status, ("ok", "flight")).astype(float)
+    assert expected[3] == 0.0 and np.array_equal(cols["status"], expected)
