@@ -392,6 +392,10 @@ def scaling(png, largest, markdown=None, workers=2):
 # ---- the fast trial end to end (issue 16 item 4) ---------------------------------------------------------------
 _COLD_LOAD = ("import time; t0 = time.perf_counter(); import jumper; jumper.load_model(); "
               "print(time.perf_counter() - t0)")
+# what `jumper analyze` of a shared trial cannot avoid importing: the stack's modules its path uses (the Butterworth
+# filter, gap filling by cubic splines, the linear programs that prove a frame infeasible, the panels' Agg canvas)
+_STACK_IMPORTS = ("import numpy, pinocchio, scipy.signal, scipy.interpolate, scipy.optimize, matplotlib.figure, "
+                  "matplotlib.collections, matplotlib.backends.backend_agg")
 _SHARED_TRIALS = ("DJ1", "DJAsym1")  # OpenCap subject 4 drop jumps, 2.7 and 2.5 s at 100 Hz, with plates
 
 
@@ -456,6 +460,10 @@ def fast_trial(repeat=5, markdown=None, million=False):
                  f"{spread([float(out) for _, _, out, _ in loads])} | <= 0.2 s |")
     lines.append(f"| the same, whole process (interpreter start to exit): wall; CPU | "
                  f"{spread([w for w, _, _, _ in loads])}; {spread([c for _, _, _, c in loads])} | |")
+    stack = [_child([py, "-c", _STACK_IMPORTS], env) for _ in range(repeat)]
+    lines.append(f"| the stack's imports alone (numpy, pinocchio, scipy.signal/interpolate/optimize, matplotlib Agg), "
+                 f"whole process: wall; CPU | {spread([w for w, _, _, _ in stack])}; "
+                 f"{spread([c for _, _, _, c in stack])} | (floor of the next rows) |")
     data = root.parent / "shared" / "data" / "opencap-subject4-dropjump"
     if data.is_dir():
         mapping = root / "jumper" / "models" / "mappings" / "opencap_subject4.toml"
