@@ -446,7 +446,11 @@ def fast_trial(repeat=5, markdown=None, million=False):
 
     root = Path(__file__).resolve().parents[1]
     env = dict(os.environ, PYTHONPATH=str(root))
+    # a cold process, not an uncompiled package: an installed jumper has its bytecode (pip compiles it at install, an
+    # editable install writes it at the first import), so the children may write theirs and one warm-up run does
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     py = sys.executable
+    _child([py, "-c", "import jumper.cli"], env)
     lines = [f"Machine: {platform.machine()}, Python {platform.python_version()}, {os.cpu_count()} cores; load "
              f"average {os.getloadavg()[0]:.1f} at the start; medians (min-max) of {repeat}.", "",
              "| goal | measured | target |", "|---|---:|---:|"]
