@@ -15,7 +15,7 @@ from conftest import planar_fext, random_state
 
 import jumper
 from jumper.analysis.coordinates import coordinates_from_points
-from jumper.analysis.recording import analyze_recording
+from jumper.analysis.recording import analyze_recording, leg_values
 from jumper.dynamics.contact import GroundContact
 from jumper.dynamics.determinate import segment_loads
 from jumper.dynamics.measured import PELVIS, measured_dynamics, measured_force_dynamics, residual_on_pelvis
@@ -184,14 +184,15 @@ def test_double_support_solves_both_legs_from_the_plates(dj1):
         status = sol.extra[f"muscle_status_{side}"][double]
         assert (status == Status.OK).sum() >= 83  # DJ1: one frame infeasible for one leg at the impact
         ok = double & (sol.extra[f"muscle_status_{side}"] == Status.OK)
-        made = np.einsum("nkm,nm->nk", sol.extra[f"moment_arms_{side}"][ok], sol.extra[f"muscle_forces_{side}"][ok])
+        arms, forces = (leg_values(sol, side, name)[ok] for name in ("moment_arms", "muscle_forces"))
+        made = np.einsum("nkm,nm->nk", arms, forces)
         assert np.abs(made - sol.joint_torques[ok][:, list(LEG_JOINTS[side])]).max() < 1e-6  # torque balance
     leg = sol.extra["muscle_leg"][double]
     more = np.where(feet["right"][double, 1] >= feet["left"][double, 1], Support.RIGHT, Support.LEFT)
     assert np.array_equal(leg, more)
     for side in SIDES:
         rows = np.flatnonzero(double)[leg == Support.of_side(side)]
-        assert np.array_equal(sol.muscle_forces[rows], sol.extra[f"muscle_forces_{side}"][rows], equal_nan=True)
+        assert np.array_equal(sol.muscle_forces[rows], leg_values(sol, side, "muscle_forces")[rows], equal_nan=True)
     either_failed = (sol.extra["muscle_status_right"] != Status.OK) | (sol.extra["muscle_status_left"] != Status.OK)
     assert np.array_equal(sol.status[double] == Status.OK, ~either_failed[double])  # OK only when both legs are
     total = feet["right"][double, :2] + feet["left"][double, :2]

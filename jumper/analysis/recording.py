@@ -13,12 +13,15 @@ from each loaded foot's measured wrench, the upper body's top-down from head and
 wrench on the pelvis: ``extra["residual_pelvis"]`` (N, 3), force [N] and moment about the lumbar joint [N m]
 (``residual`` keeps the same wrench with its moment about T). Flight frames take the residual on the pelvis too.
 
-Muscles of each loaded leg (both legs in double support), from that leg's torques and its foot's measured force,
-in per-leg extras (N rows each): ``muscle_forces_<side>`` (N, 9) [N], ``moment_arms_<side>`` (N, 3, 9) [m],
-``joint_reactions_<side>`` (N, 6) [N], ``muscle_status_<side>`` (N,) Status codes (FLIGHT where the leg carries no
-load). The contract fields (``muscle_forces``, ``moment_arms``, ``joint_reactions``, ...) hold one leg per frame,
-named in ``extra["muscle_leg"]`` (Support.RIGHT / LEFT, FLIGHT where none): the supporting leg, in double support
-the one whose plate carries more vertical force. In measured frames ``ground_reaction`` is the sum of the loaded
+Muscles of each loaded leg (both legs in double support), from that leg's torques and its foot's measured force.
+The contract fields (``muscle_forces``, ``moment_arms``, ``joint_reactions``, ...) hold one leg per frame, named in
+``extra["muscle_leg"]`` (Support.RIGHT / LEFT, FLIGHT where none): the supporting leg, in double support the one
+whose plate carries more vertical force. The other leg of a double-support frame is kept once, in
+``extra["other_leg"]`` ({"muscle_forces" (N, 9) [N], "moment_arms" (N, 3, 9) [m], "joint_reactions" (N, 6) [N]},
+NaN outside those frames; present only when such frames were solved), and each leg's status in
+``muscle_status_<side>`` (N,) Status codes (FLIGHT where the leg carries no load). :func:`leg_values` builds one
+leg's (N, ...) arrays from them on demand (NaN where that leg's muscles were not solved): no per-leg copy of the
+contract is stored (at 10^6 frames the copies were ~0.7 GB). In measured frames ``ground_reaction`` is the sum of the loaded
 feet's measured wrenches with its moment about that leg's P (``contact_point``), ``extra["measured_feet"]`` keeps
 each foot's {side: (N, 3)}, ``extra["kinematic_force"]`` (N, 2) [N] is m (a_C - g), the force the motion needs, and
 ``status`` is the worst of the loaded legs' (OK only if every loaded leg's muscles were solved). Files are written
@@ -44,7 +47,7 @@ from jumper.dynamics.measured import RESIDUAL_PLACE, contact_points, measured_dy
 from jumper.dynamics.supporting_leg import analyze_leg
 from jumper.errors import JumperError
 from jumper.model.kinematics import cross
-from jumper.model.names import LEG_JOINTS, N_MUSCLES
+from jumper.model.names import LEG_JOINTS
 from jumper.model.vocabulary import CODE_DTYPE, SIDES, Status, Support, support_codes
 from jumper.recordings.base_points import base_points_to_p
 from jumper.recordings.contacts import support_from_kinematics
@@ -182,8 +185,7 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
             schedule, source = support_from_kinematics(t, points), "feet kinematics"
         sol = analyze_points(model, t, points, schedule, cutoff, smoothing, synthetic=synthetic, file=markers_path,
                              reserve_weight=reserve_weight, **options)
-        O, _ = sol.configuration()
-        sol.joint_torques, residual = residual_on_pelvis(model, sol.joint_torques, sol.residual, O)
+        sol.joint_torques, residual = _on_pelvis(model, sol)
         _legs_from_contract(sol, np.zeros(sol.n_frames, dtype=bool))
         sol.extra["residual_pelvis"] = residual
         sol.extra["kinematic_force"] = sol.ground_reaction[:, :2] + sol.residual[:, :2]
@@ -270,41 +272,89 @@ def _solve_with_plates(model, p, p_ddot, t, schedule, wrenches, md, torques_from
         sol.rigid_reactions[measured] = np.nan  # solved for flight codes: not this frame's
     _legs_from_contract(sol, measured)
     _measured_legs(model, sol, p_ddot, measured, schedule, wrenches, reserve_weight, options)
-    O, _ = sol.configuration()
-    sol.extra["residual_pelvis"] = residual_on_pelvis(model, sol.joint_torques, sol.residual, O)[1]
+    sol.extra["residual_pelvis"] = _on_pelvis(model, sol)[1]
     sol.extra["kinematic_force"] = md.kinematic_force
     sol.extra["measured_feet"] = wrenches
     return sol
 
 
+LEG_FIELDS = ("muscle_forces", "moment_arms", "joint_reactions")
+"""The per-leg arrays of :func:`leg_values`, named as the contract fields they come from."""
+
+
+def leg_values(sol, side: str, name: str, columns=slice(None)) -> np.ndarray:
+    """One leg's muscle forces, moment arms or joint reactions over every frame, built on demand (module docstring).
+
+    Rows whose ``extra["muscle_leg"]`` is ``side`` take the contract's values (the supporting leg, or the more
+    loaded one in double support); double-support rows where the other leg holds the contract take
+    ``extra["other_leg"]``; every other row is NaN (that leg's status is ``extra["muscle_status_<side>"]``). A
+    copy, bit for bit the values the static optimization gave.
+
+    Parameters
+    ----------
+    sol : InverseDynamicsSolution
+        From :func:`analyze_recording` (it carries ``extra["muscle_leg"]``).
+    side : str
+        "right" or "left".
+    name : str
+        A name of :data:`LEG_FIELDS`: "muscle_forces" (N, M) [N], "moment_arms" (N, 3, M) [m] or
+        "joint_reactions" (N, 6) [N].
+    columns : int, slice or index array
+        Columns of axis 1 to return (default all; an int gives an (N,) array), without building the others.
+    """
+    if side not in SIDES or name not in LEG_FIELDS or "muscle_leg" not in sol.extra:
+        raise JumperError(f"leg_values: side one of {SIDES} and name one of {LEG_FIELDS} of a recording's analysis "
+                          f"(extra['muscle_leg']), got {side!r} and {name!r}")
+    leg = sol.extra["muscle_leg"]
+    contract = getattr(sol, name)[:, columns]
+    values = np.full(contract.shape, np.nan)
+    mine = leg == Support.of_side(side)
+    values[mine] = contract[mine]
+    other = sol.extra.get("other_leg")
+    if other is not None:
+        theirs = (sol.support == Support.DOUBLE) & (leg == Support.of_side(SIDES[1 - SIDES.index(side)]))
+        values[theirs] = other[name][:, columns][theirs]
+    return values
+
+
+def _on_pelvis(model, sol, block: int = 50_000) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`~jumper.dynamics.measured.residual_on_pelvis` of ``sol``, ``block`` frames at a time.
+
+    The configuration O (N, 14, 2) is recomputed per block (:meth:`InverseDynamicsSolution.configuration`), so
+    the temporaries are bounded (at 10^6 frames the whole O, theta and centres of mass were ~0.56 GB); the
+    formulas are per frame, so the torques (N, 13) [N m] and residual about the lumbar joint (N, 3) are the same.
+    """
+    n = sol.n_frames
+    tau, residual = np.empty((n, sol.joint_torques.shape[1])), np.empty((n, 3))
+    for a in range(0, n, block):
+        rows = slice(a, min(a + block, n))
+        O, _ = sol.configuration(rows)
+        tau[rows], residual[rows] = residual_on_pelvis(model, sol.joint_torques[rows], sol.residual[rows], O)
+    return tau, residual
+
+
 def _new_legs(sol) -> None:
-    """Per-leg extras (module docstring), NaN / FLIGHT until filled."""
-    n, n_mus = sol.n_frames, sol.muscle_forces.shape[1] if sol.muscle_forces.ndim == 2 else N_MUSCLES
+    """Each leg's status (FLIGHT until filled) and the contract's leg per frame (module docstring)."""
     for side in SIDES:
-        sol.extra[f"muscle_forces_{side}"] = np.full((n, n_mus), np.nan)
-        sol.extra[f"moment_arms_{side}"] = np.full((n, 3, n_mus), np.nan)
-        sol.extra[f"joint_reactions_{side}"] = np.full((n, 6), np.nan)
-        sol.extra[f"muscle_status_{side}"] = np.full(n, Status.FLIGHT, dtype=CODE_DTYPE)
+        sol.extra[f"muscle_status_{side}"] = np.full(sol.n_frames, Status.FLIGHT, dtype=CODE_DTYPE)
     sol.extra["muscle_leg"] = np.where(np.isin(sol.support, (Support.RIGHT, Support.LEFT)), sol.support,
                                        Support.FLIGHT).astype(CODE_DTYPE)
 
 
 def _legs_from_contract(sol, measured) -> None:
-    """Per-leg extras of the determinate single-support frames (not ``measured``): the contract's supporting leg."""
+    """Each leg's status in the determinate single-support frames (not ``measured``): the contract's."""
     _new_legs(sol)
     for side in SIDES:
         rows = (sol.support == Support.of_side(side)) & ~measured
-        sol.extra[f"muscle_forces_{side}"][rows] = sol.muscle_forces[rows]
-        sol.extra[f"moment_arms_{side}"][rows] = sol.moment_arms[rows]
-        sol.extra[f"joint_reactions_{side}"][rows] = sol.joint_reactions[rows]
         sol.extra[f"muscle_status_{side}"][rows] = sol.status[rows]
 
 
 def _measured_legs(model, sol, p_ddot, measured, schedule, wrenches, reserve_weight, options) -> None:
     """Muscles of each loaded leg in the ``measured`` frames, from the measured-force torques and plates (in place).
 
-    Each leg loaded in a frame gets its own static optimization and joint reactions (per-leg extras); the contract
-    fields take the leg that carries more vertical force; ``status`` the worst of the loaded legs'.
+    Each leg loaded in a frame gets its own static optimization and joint reactions; the contract fields take the
+    leg that carries more vertical force, ``extra["other_leg"]`` the other one of a double-support frame;
+    ``status`` the worst of the loaded legs'.
     """
     rows_all = np.flatnonzero(measured)
     if rows_all.size == 0:
@@ -313,19 +363,27 @@ def _measured_legs(model, sol, p_ddot, measured, schedule, wrenches, reserve_wei
     F_seg, _ = segment_loads(model, p_ddot)
     solve = options.get("muscles", True) and model.muscles is not None
     off = Status.NO_MUSCLE_MODEL if model.muscles is None else Status.MUSCLES_OFF
+    right_more = wrenches["right"][:, 1] >= wrenches["left"][:, 1]
+    leg_of = np.where(schedule == Support.DOUBLE, np.where(right_more, Support.RIGHT, Support.LEFT), schedule)
+    if solve and (schedule[rows_all] == Support.DOUBLE).any():
+        sol.extra["other_leg"] = {name: np.full(getattr(sol, name).shape, np.nan) for name in LEG_FIELDS}
     for side in SIDES:
         rows = np.flatnonzero(measured & np.isin(schedule, (Support.of_side(side), Support.DOUBLE)))
         if rows.size == 0:
             continue
         if not solve:
             sol.extra[f"muscle_status_{side}"][rows] = off
+            for name in LEG_FIELDS:  # the contract of a leg not solved: NaN
+                getattr(sol, name)[rows[leg_of[rows] == Support.of_side(side)]] = np.nan
             continue
         leg = analyze_leg(model, side, O[rows], theta[rows], sol.joint_torques[rows][:, list(LEG_JOINTS[side])],
                           F_seg[rows], wrenches[side][rows, :2], options.get("criterion", "cubic"),
                           options.get("wrapping", "always"), reserve_weight)
-        sol.extra[f"muscle_forces_{side}"][rows] = leg.forces
-        sol.extra[f"moment_arms_{side}"][rows] = leg.geometry.moment_arms
-        sol.extra[f"joint_reactions_{side}"][rows] = leg.reactions
+        held = leg_of[rows] == Support.of_side(side)  # this leg holds the contract in these rows
+        for name, value in zip(LEG_FIELDS, (leg.forces, leg.geometry.moment_arms, leg.reactions), strict=True):
+            getattr(sol, name)[rows[held]] = value[held]
+            if not held.all():
+                sol.extra["other_leg"][name][rows[~held]] = value[~held]
         sol.extra[f"muscle_status_{side}"][rows] = leg.optimization.status
         so = leg.optimization
         for name, value in (("reserve", so.reserve), ("optimality", np.column_stack((so.primal_residual,
@@ -333,15 +391,10 @@ def _measured_legs(model, sol, p_ddot, measured, schedule, wrenches, reserve_wei
             if value is not None:
                 store = sol.extra.setdefault(f"{name}_{side}", np.full((sol.n_frames, *np.shape(value)[1:]), np.nan))
                 store[rows] = value
-    right_more = wrenches["right"][:, 1] >= wrenches["left"][:, 1]
-    leg_of = np.where(schedule == Support.DOUBLE, np.where(right_more, Support.RIGHT, Support.LEFT), schedule)
     sol.extra["muscle_leg"][rows_all] = leg_of[rows_all]
     total = wrenches["right"] + wrenches["left"]
     for side in SIDES:
         rows = rows_all[leg_of[rows_all] == Support.of_side(side)]
-        sol.muscle_forces[rows] = sol.extra[f"muscle_forces_{side}"][rows]
-        sol.moment_arms[rows] = sol.extra[f"moment_arms_{side}"][rows]
-        sol.joint_reactions[rows] = sol.extra[f"joint_reactions_{side}"][rows]
         if sol.muscle_stresses is not None and model.muscles is not None:
             sol.muscle_stresses[rows] = sol.muscle_forces[rows] / model.muscles.areas
         if sol.optimality is not None and f"optimality_{side}" in sol.extra:

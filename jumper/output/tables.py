@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from jumper.analysis.recording import leg_values
 from jumper.errors import JumperError
 from jumper.model.names import LEG_JOINTS
 from jumper.model.vocabulary import SIDES, Status, Support, labels
@@ -131,13 +132,12 @@ def result_table(sol) -> list[Column]:
                                                 ("moment", "N m", "moment about +Z at the lumbar joint"))):
             cols.append(Column(f"residual_pelvis_{name}", unit, f"residual external wrench on the pelvis: {what}",
                                np.asarray(pelvis)[:, k], group="residual"))
-    for side in SIDES:  # recordings: each leg's own muscles (both legs are solved in double support)
-        forces = sol.extra.get(f"muscle_forces_{side}")
-        if forces is None:
-            continue
+    sides = SIDES if "muscle_leg" in sol.extra else ()  # recordings: each leg's own muscles (both in double support)
+    for side in sides:
         for k, name in enumerate(names):
             cols.append(Column(f"{side}_{name}", "N", f"{side} leg's {name[:-6].replace('_', ' ')} force (NaN where "
-                               "that leg's muscles were not solved)", np.asarray(forces)[:, k], group=f"{side}_muscles"))
+                               "that leg's muscles were not solved)", leg_values(sol, side, "muscle_forces", k),
+                               group=f"{side}_muscles"))
     if sol.reserve_torques is not None:  # only with reserve_weight
         legs = leg_conventions()
         reserve = np.asarray(sol.reserve_torques, dtype=float) * np.array([h.sign for h in legs])
