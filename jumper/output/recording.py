@@ -24,7 +24,7 @@ from jumper.output.coordinates import write_coordinates_mot
 from jumper.output.panels import phase_panels
 from jumper.output.playback import FILE_NAME as PLAYBACK
 from jumper.output.playback import write_playback
-from jumper.output.tables import write_results_csv, write_results_sto
+from jumper.output.tables import write_results_tables
 from jumper.output.uncertainty import FILES as UNCERTAINTY_FILES
 from jumper.recordings.writers import replace_folder, write_text
 
@@ -146,8 +146,7 @@ def write_recording(analysis: RecordingAnalysis, out_dir) -> Path:
         for name in carried:
             if name and Path(name).is_file() and out.is_dir() and Path(name).resolve().parent == out.resolve():
                 shutil.copy2(name, stage / Path(name).name)
-        write_results_csv(sol, stage / "results.csv")
-        write_results_sto(sol, stage / "results.sto")
+        write_results_tables(sol, stage / "results.csv", stage / "results.sto")
         write_coordinates_mot(sol, stage / "coordinates.mot")
         write_playback(sol.model, sol, stage / PLAYBACK, points=analysis.points)
         phase_panels(sol, stage / "panels.png", analysis.input_path.name, synthetic=analysis.synthetic)

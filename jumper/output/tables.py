@@ -20,6 +20,7 @@ muscle set (``vastus_force`` ...).
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import io
@@ -35,7 +36,7 @@ from jumper.errors import JumperError
 from jumper.model.names import LEG_JOINTS
 from jumper.model.vocabulary import SIDES, Status, Support, labels
 from jumper.output.conventions import HINGES, RULE, anatomical_moments, leg_conventions, muscle_columns, opensim_coordinate_names
-from jumper.recordings.writers import atomic_open, write_storage, write_text
+from jumper.recordings.writers import atomic_open, negated_fields, number_fields, write_text
 
 SYNTHETIC_NOTE = "SYNTHETIC motion (jumper.synthesis), not a measurement"
 LEG_REACTIONS = ("hip_x", "hip_y", "knee_x", "knee_y", "ankle_x", "ankle_y")
@@ -166,15 +167,144 @@ def _quoted(text: str) -> str:
     return buffer.getvalue()[:-1]
 
 
-def _fields(column: Column, start: int, stop: int) -> list[str]:
-    """Text of rows start..stop of one column: numbers to 9 digits (empty where NaN), labels quoted, true/false."""
-    values = column.values[start:stop]
+def _csv_fields(column: Column, rows: slice, cache: dict) -> list[str]:
+    """CSV text of ``rows`` of one column: numbers to 9 digits (empty where NaN), labels quoted, true/false."""
+    values = column.values[rows]
     if column.kind == "flag":
         return ["true" if v else "false" for v in values.tolist()]
     if column.kind in ("support", "status"):
-        text = labels(values, Support if column.kind == "support" else Status)
-        return [_quoted(v) for v in text.tolist()]
-    return ["" if v != v else FORMAT % v for v in np.asarray(values, dtype=float).tolist()]
+        codes = np.unique(values)
+        text = dict(zip(codes.tolist(), labels(codes, Support if column.kind == "support" else Status).tolist(),
+                        strict=True))
+        quoted = {code: _quoted(label) for code, label in text.items()}
+        return [quoted[v] for v in values.tolist()]
+    return number_fields(values, FORMAT, cache)
+
+
+def _sto_table(sol, cols: list[Column]) -> list[Column]:
+    """Return the columns of results.sto (module docstring) from the CSV's ``cols``, in the file's order.
+
+    The CSV's columns (support and status as codes), the ``valid_<group>`` flags after the first five (their
+    ``values`` empty: the writer computes them a block at a time) and the +Z hinge torques ``<coordinate>_moment``
+    last, with NaN where not computed (the writer writes a group as 0 where its flag is 0).
+    """
+    coordinates = opensim_coordinate_names(sol.model)[3:]  # the hinges' coordinates, paper order
+    cols = cols + [Column(f"{name}_moment", "N m", f"{hinge.joint.replace('_', ' ')} torque about +Z of the parent "
+                          f"on the child (OpenSim inverse-dynamics sign and name; = {hinge.sign:+g} x "
+                          f"{hinge.moment_column})", sol.joint_torques[:, j], group=_moment_group(j))
+                   for j, (name, hinge) in enumerate(zip(coordinates, HINGES, strict=True))]
+    groups = list(dict.fromkeys(c.group for c in cols if c.group is not None))
+    flags = [Column(f"valid_{g}", "1", f"1 where every column of the group '{g}' is computed; 0: the group is "
+                    "written as 0", np.zeros(0), "flag", g) for g in groups]
+    return cols[:5] + flags + cols[5:]
+
+
+def _sto_plan(sol, cols: list[Column]) -> list[tuple[str, int | str]]:
+    """Return how each column of :func:`_sto_table` gets its text from the CSV's columns ``cols``.
+
+    ("csv", i): the text of CSV column i (numbers, zero-filled by group); ("negated", i): that of -column i (the
+    torque of a hinge whose moment is its negative); ("code", i): a code or flag as a number; ("valid", group): a
+    validity flag. A non-finite value outside the groups (OpenSim's Storage stops reading there) is refused with
+    its frame and column.
+    """
+    index = {c.name: i for i, c in enumerate(cols)}
+    moments = {f"{name}_moment": (index[hinge.moment_column], hinge.sign) for name, hinge in
+               zip(opensim_coordinate_names(sol.model)[3:], HINGES, strict=True)}
+    plan: list[tuple[str, int | str]] = []
+    for c in _sto_table(sol, cols):
+        if c.name in index and c.kind != "number":
+            plan.append(("code", index[c.name]))
+        elif c.name in index:
+            if c.group is None and not np.isfinite(np.asarray(c.values, dtype=float)).all():
+                k = int(np.argmax(~np.isfinite(np.asarray(c.values, dtype=float))))
+                raise JumperError(f"frame {k}: column {c.name!r} is not finite; results.sto cannot hold it")
+            plan.append(("csv", index[c.name]))
+        elif c.name in moments:
+            j, sign = moments[c.name]
+            plan.append(("csv" if sign > 0 else "negated", j))  # M = s tau: tau's text is M's, sign toggled if s < 0
+        else:
+            plan.append(("valid", str(c.group)))
+    return plan
+
+
+def _sto_fields(cols, plan, rows: slice, csv: list[list[str]]) -> list[list[str]]:
+    """Return the STO text of ``rows`` from the CSV's text ``csv`` of the same rows, one list per column.
+
+    Numbers reuse the CSV's text (a group written "0" where its flag is 0); codes and flags are %.9g of their
+    value (support 1 -> "1", true -> "1").
+    """
+    valid = {}
+    for g in dict.fromkeys(c.group for c in cols if c.group is not None):
+        valid[g] = np.all([np.isfinite(np.asarray(c.values[rows], dtype=float)) for c in cols if c.group == g],
+                          axis=0)
+    out = []
+    for how, which in plan:
+        if how == "valid":
+            out.append(["1" if v else "0" for v in valid[which].tolist()])
+            continue
+        i = int(which)
+        if how == "code":
+            values = np.asarray(cols[i].values[rows])
+            text = {v: FORMAT % float(v) for v in np.unique(values).tolist()}
+            out.append([text[v] for v in values.tolist()])
+            continue
+        fields = csv[i] if how == "csv" else negated_fields(csv[i])
+        group = cols[i].group
+        if group is not None and not valid[group].all():
+            if not valid[group].any():
+                fields = ["0"] * len(fields)
+            else:
+                fields = list(fields)
+                for k in np.flatnonzero(~valid[group]).tolist():
+                    fields[k] = "0"
+        out.append(fields)
+    return out
+
+
+def _sto_comment(sol) -> str:
+    rule = ("not computed: 0 with valid_<group> = 0; moments positive in extension (ankle plantar flexion), "
+            "<coordinate>_moment about +Z; SI units (s, N, N m); see results.json")
+    return f"{SYNTHETIC_NOTE}; {rule}" if sol.synthetic else rule
+
+
+def _sto_header(sol, path: Path, names: list[str]) -> str:
+    """Return the storage header of :func:`jumper.recordings.writers.write_storage` (version 1) and the names."""
+    return (f"{path.stem}\nversion=1\nnRows={sol.n_frames}\nnColumns={len(names)}\ninDegrees=no\n"
+            f"comment={_sto_comment(sol)}\nendheader\n" + "\t".join(names) + "\n")
+
+
+def _write_tables(sol, csv_path: Path | None, sto_path: Path | None) -> None:
+    """Write results.csv and / or results.sto from one formatting of each number, ``_BLOCK`` rows at a time.
+
+    Each distinct block of numbers is formatted once (:func:`jumper.recordings.writers.number_fields`) and that
+    text is written to both files: the STO's numbers are the CSV's where their group is computed, "0" elsewhere,
+    and its +Z torques the text of the anatomical moments with the sign toggled where M = -tau. Every line is
+    the one the separate writers wrote; only a block of text is held at a time. The CSV's sidecar is written
+    after the CSV.
+    """
+    cols = result_table(sol)
+    plan = _sto_plan(sol, cols) if sto_path is not None else []
+    names = [c.name for c in _sto_table(sol, cols)] if sto_path is not None else []
+    with contextlib.ExitStack() as files:
+        csv_fh = files.enter_context(atomic_open(csv_path, newline="")) if csv_path is not None else None
+        sto_fh = files.enter_context(atomic_open(sto_path)) if sto_path is not None else None
+        if csv_fh is not None:
+            csv_fh.write(",".join(c.name for c in cols) + "\n")
+        if sto_fh is not None and sto_path is not None:
+            sto_fh.write(_sto_header(sol, sto_path, names))
+        for start in range(0, sol.n_frames, _BLOCK):
+            rows, cache = slice(start, min(start + _BLOCK, sol.n_frames)), dict[tuple, list]()
+            fields = [_csv_fields(c, rows, cache) if (csv_fh is not None or c.kind == "number") else []
+                      for c in cols]
+            if csv_fh is not None:
+                csv_fh.write("\n".join(map(",".join, zip(*fields, strict=True))) + "\n")
+            if sto_fh is not None:
+                sto_fh.write("\n".join(map("\t".join, zip(*_sto_fields(cols, plan, rows, fields), strict=True)))
+                             + "\n")
+    if csv_path is not None:
+        write_text(csv_path.with_suffix(".json"), json.dumps(_metadata(sol, cols, csv_path.name,
+                                                                       csv_path.with_suffix(".sto").name), indent=2)
+                   + "\n")
 
 
 def write_results_csv(sol, path) -> Path:
@@ -193,50 +323,8 @@ def write_results_csv(sol, path) -> Path:
     pathlib.Path
         The CSV file.
     """
-    path = Path(path)
-    cols = result_table(sol)
-    with atomic_open(path, newline="") as fh:
-        fh.write(",".join(c.name for c in cols) + "\n")
-        for start in range(0, sol.n_frames, _BLOCK):
-            stop = min(start + _BLOCK, sol.n_frames)
-            fh.write("".join(",".join(row) + "\n" for row in zip(*(_fields(c, start, stop) for c in cols),
-                                                                  strict=True)))
-    write_results_metadata(sol, path.with_suffix(".json"))
-    return path
-
-
-def _sto_table(sol, cols: list[Column], fill: bool = True) -> list[Column]:
-    """Return the columns of results.sto (module docstring) from the CSV's ``cols`` (``fill=False``: layout only).
-
-    With ``fill`` a group's columns are written as 0 where its flag is 0 (a copy only of the groups that have such
-    frames), and a non-finite value outside the groups raises :class:`JumperError` naming the frame and column.
-    """
-    coordinates = opensim_coordinate_names(sol.model)[3:]  # the hinges' coordinates, paper order
-    cols = cols + [Column(f"{name}_moment", "N m", f"{hinge.joint.replace('_', ' ')} torque about +Z of the parent "
-                          f"on the child (OpenSim inverse-dynamics sign and name; = {hinge.sign:+g} x "
-                          f"{hinge.moment_column})", sol.joint_torques[:, j], group=_moment_group(j))
-                   for j, (name, hinge) in enumerate(zip(coordinates, HINGES, strict=True))]
-    groups = list(dict.fromkeys(c.group for c in cols if c.group is not None))
-    valid = {g: np.all([np.isfinite(c.values) for c in cols if c.group == g], axis=0) if fill else np.zeros(0)
-             for g in groups}
-    flags = [Column(f"valid_{g}", "1", f"1 where every column of the group '{g}' is computed; 0: the group is "
-                    "written as 0", valid[g].astype(float), "flag") for g in groups]
-    out = []
-    for c in cols:
-        values = np.asarray(c.values, dtype=float)
-        if fill and c.group is not None and not valid[c.group].all():
-            values = np.where(valid[c.group], values, 0.0)
-        elif fill and c.group is None and not np.isfinite(values).all():
-            k = int(np.argmax(~np.isfinite(values)))
-            raise JumperError(f"frame {k}: column {c.name!r} is not finite; results.sto cannot hold it")
-        out.append(Column(c.name, c.unit, c.description, values, c.kind, c.group))
-    return out[:5] + flags + out[5:]
-
-
-def _sto_comment(sol) -> str:
-    rule = ("not computed: 0 with valid_<group> = 0; moments positive in extension (ankle plantar flexion), "
-            "<coordinate>_moment about +Z; SI units (s, N, N m); see results.json")
-    return f"{SYNTHETIC_NOTE}; {rule}" if sol.synthetic else rule
+    _write_tables(sol, Path(path), None)
+    return Path(path)
 
 
 def write_results_sto(sol, path) -> Path:
@@ -251,9 +339,28 @@ def write_results_sto(sol, path) -> Path:
         the ``valid_<group>`` flags, and the +Z hinge torques ``<coordinate>_moment`` (module docstring). The header
         comment starts with SYNTHETIC for synthetic motions.
     """
-    cols = _sto_table(sol, result_table(sol))
-    return write_storage(Path(path), [c.name for c in cols], [c.values for c in cols], comment=_sto_comment(sol),
-                         number=FORMAT)
+    _write_tables(sol, None, Path(path))
+    return Path(path)
+
+
+def write_results_tables(sol, csv_path, sto_path) -> tuple[Path, Path]:
+    """Write results.csv (with its sidecar) and results.sto in one pass: each number formatted once for both.
+
+    The files are those of :func:`write_results_csv` and :func:`write_results_sto`, byte for byte; at 10^6
+    frames the pass costs about what the CSV alone did (docs/benchmarks.md). A non-finite value the STO cannot
+    hold is refused before either file is written.
+
+    Parameters
+    ----------
+    sol : InverseDynamicsSolution
+        The solution to write.
+    csv_path : path
+        The CSV file (its sidecar ``<stem>.json`` goes beside it).
+    sto_path : path
+        The .sto file.
+    """
+    _write_tables(sol, Path(csv_path), Path(sto_path))
+    return Path(csv_path), Path(sto_path)
 
 
 def _file_facts(path) -> dict:
@@ -276,9 +383,13 @@ def results_metadata(sol, table: str = "results.csv", storage: str = "results.st
     storage : str
         File name of the STO written beside it (if any).
     """
+    return _metadata(sol, result_table(sol), table, storage)
+
+
+def _metadata(sol, cols: list[Column], table: str, storage: str) -> dict:
+    """:func:`results_metadata` of the columns ``cols`` of :func:`result_table` (built once by the writer)."""
     model = sol.model
     muscles = getattr(model, "muscles", None)
-    cols = result_table(sol)
     return {
         "format": "jumper results 1",
         "table": table,
@@ -301,7 +412,7 @@ def results_metadata(sol, table: str = "results.csv", storage: str = "results.st
             "status": [{"code": int(s), "label": s.label, "solved": s.solved} for s in Status],
         },
         "columns": [_describe(c) for c in cols],
-        "storage": {"file": storage, "columns": [_describe(c, codes=True) for c in _sto_table(sol, cols, fill=False)]},
+        "storage": {"file": storage, "columns": [_describe(c, codes=True) for c in _sto_table(sol, cols)]},
     }
 
 

@@ -134,6 +134,53 @@ def write_text(path, text: str) -> Path:
     return Path(path)
 
 
+def number_fields(values, number: str = "%.9g", cache: dict | None = None) -> list[str]:
+    """Text of each value of a block of numbers: printf ``number``, an empty field where NaN.
+
+    ``values`` (n,) float; returns n strings. With ``cache`` (a dict the caller clears between blocks), a block
+    whose bytes equal one formatted before gets the same list back (equal bytes are equal numbers, so equal
+    text): a table whose columns repeat one another (a leg's copy of the supporting leg's forces, a column of NaN
+    only) formats each distinct block once. Do not modify the returned list in place.
+
+    Parameters
+    ----------
+    values : array (n,)
+        The numbers (converted to float64).
+    number : str
+        printf format of one number, e.g. ``%.9g``.
+    cache : dict, optional
+        Block bytes -> its strings, shared between the columns of one block.
+    """
+    values = np.ascontiguousarray(values, dtype=float)
+    key = (number, values.tobytes())
+    if cache is not None and key in cache:
+        return cache[key]
+    missing = np.isnan(values)
+    if missing.all():
+        out = [""] * len(values)
+    else:
+        out = list(map(number.__mod__, values.tolist()))
+        for k in np.flatnonzero(missing).tolist():
+            out[k] = ""
+    if cache is not None:
+        cache[key] = out
+    return out
+
+
+def negated_fields(fields: list[str]) -> list[str]:
+    """Text of -x from the printf text of x (``number_fields``): the sign toggled, empty fields left empty.
+
+    printf writes the sign, then the digits of |x| (rounded on the magnitude), so ``%g`` of -x is the text of x
+    with its leading "-" added or removed, for every x including 0 / -0 and inf; NaN is an empty field both ways.
+
+    Parameters
+    ----------
+    fields : list of str
+        Texts of x.
+    """
+    return [f[1:] if f[:1] == "-" else ("-" + f if f else f) for f in fields]
+
+
 def write_rows(fh, columns: list[np.ndarray], sep: str, number: str | list[str] = "%.9g",
                block: int = 10_000) -> None:
     """Write N rows of ``columns`` (each (N,)) to the open text file ``fh``, one line per row.
