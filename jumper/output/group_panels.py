@@ -28,6 +28,31 @@ GROUP_COLUMNS = ("subject", "support", "variable", "unit", "percent", "mean_cont
 """Columns of ``group_curves.csv``: one row per subject, support, variable and stance point."""
 MUSCLES = (("m2", "vastus"), ("m5", "soleus"), ("m9", "gluteus"))
 """The muscles drawn (those of the time panels)."""
+WIDTH, HEIGHT = 4.6, 10.0
+"""Size [in] of one column of the group figure (one support) and of the figure."""
+EDGES = dict(left=1.05, right=0.15, bottom=0.6, top=0.72, column_gap=1.05, row_gap=0.12)
+"""Fixed margins [in] of the group figure: room for the tick labels and axis labels (left, and between columns),
+the x label (bottom), the column titles and the figure title (top). ``tight_layout`` found 0.93-1.02 / 0.15 /
+0.59 / 0.68 in on the shared trials, but laid each figure out by drawing it once more (40 % of its time)."""
+
+
+def margins(columns: int) -> dict:
+    """Return the ``subplots_adjust`` fractions of :data:`EDGES` for a group figure of ``columns`` columns.
+
+    With figure width W = 4.6 C [in], axes width w = (W - left - right - (C - 1) gap) / C and axes height
+    h = (H - bottom - top - 3 row_gap) / 4: ``wspace`` = gap / w and ``hspace`` = row_gap / h (matplotlib's spaces
+    are fractions of the mean axes width and height).
+
+    Parameters
+    ----------
+    columns : int
+        Supports drawn (>= 1).
+    """
+    e, width = EDGES, WIDTH * columns
+    axes_w = (width - e["left"] - e["right"] - (columns - 1) * e["column_gap"]) / columns
+    axes_h = (HEIGHT - e["bottom"] - e["top"] - 3 * e["row_gap"]) / 4
+    return dict(left=e["left"] / width, right=1 - e["right"] / width, bottom=e["bottom"] / HEIGHT,
+                top=1 - e["top"] / HEIGHT, wspace=e["column_gap"] / axes_w, hspace=e["row_gap"] / axes_h)
 
 
 def write_contacts(path, time, contacts: list[Contact], curves: np.ndarray) -> Path:
@@ -130,8 +155,9 @@ def group_panels(groups: list[GroupCurves], path, title: str, synthetic: bool = 
         The written file. Torques are drawn with anatomical signs (extension, plantar flexion > 0).
     """
     index = {name: k for k, name in enumerate(NAMES)}
-    fig = Figure(figsize=(4.6 * max(len(groups), 1), 10))
-    ax = fig.subplots(4, max(len(groups), 1), sharex=True, squeeze=False)
+    columns = max(len(groups), 1)
+    fig = Figure(figsize=(WIDTH * columns, HEIGHT))
+    ax = fig.subplots(4, columns, sharex=True, squeeze=False)
     rows = [([("ground_reaction_y", "R_y", 1.0), ("ground_reaction_x", "R_x", 1.0)], "ground reaction [N]"),
             ([(f"{j}_torque", name, sign) for j, (name, sign) in zip(("hip", "knee", "ankle"), ANATOMICAL,
                                                                       strict=True)], "torque [N m]"),
@@ -152,4 +178,4 @@ def group_panels(groups: list[GroupCurves], path, title: str, synthetic: bool = 
         ax[-1, column].set_xlabel("stance [%]")
     label = "SYNTHETIC motion - " if synthetic else ""
     fig.suptitle(f"{label}{title} (mean +- SD across contacts)")
-    return save_figure(fig, path, dpi=80)
+    return save_figure(fig, path, dpi=80, margins=margins(columns))
