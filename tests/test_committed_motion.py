@@ -14,7 +14,8 @@ import pytest
 import jumper
 from jumper.model.kinematics import angular_momentum, centre_of_mass
 from jumper.model.vocabulary import Support
-from jumper.synthesis.checks import motion_checks
+from jumper.synthesis.checks import CUTOFF_STEP, FILTER_BUDGET, check_cutoff, filter_peak_losses, motion_checks
+from jumper.synthesis.committed import committed_motion
 from jumper.synthesis.committed_files import RATES, data_dir, load_committed, read_nodes, urdf_sha256
 from jumper.synthesis.run import synthesize
 
@@ -24,39 +25,57 @@ def _known(reason):
 
 
 CHECKS = [
-    pytest.param("pinned points drift", id="drift"),  # <= 1 mm while pinned (1.8e-12 mm measured)
+    pytest.param("pinned points drift", id="drift"),  # <= 1 mm while pinned (2.7e-12 mm measured)
     # the solver holds the feet above the runway at its nodes only; between them the swing feet dip
     pytest.param("no foot point below the runway", id="runway",
                  marks=_known("the right toe 25.1 mm under the runway at t = 0.28 s (hop flight), the left toe "
                               "19.4 mm at 0.47 s, the left P 10.4 mm at 0.73 s (swinging through the step)")),
     # the truth's centre of pressure is the one the construction imposes (heel, between heel and toe, toe)
     pytest.param("centre of pressure on the foot (loaded frames, truth)", id="cop-truth"),
-    # the 10 Hz filter spreads a pressure centre that sits on the heel or toe landmark to both sides of it
-    pytest.param("centre of pressure on the foot (loaded frames, analysis)", id="cop-analysis",
-                 marks=_known("32 of 54 loaded frames off the foot, up to 84 mm (analysis at 10 Hz)")),
-    pytest.param("friction needed", id="friction"),  # |R_x| / R_y <= 0.8 (0.66 measured, analysis)
-    pytest.param("R_y >= 0", id="pull"),  # the reaction never pulls
+    # the analysis puts the pressure centre that sits on the heel or toe landmark to both sides of it
+    pytest.param("centre of pressure on the foot (loaded frames, analysis", id="cop-analysis",
+                 marks=_known("26 of 54 loaded frames off the foot, up to 120 mm (analysis at 20 Hz; 32 of 54, up "
+                              "to 84 mm at 10 Hz)")),
+    # the reaction interpolated between the solver's nodes needs 0.87 where R_y is only 0.10 BW (t = 0.110 s,
+    # the hop's flat foot down) and 0.84 5 ms before the step's take-off; the 10 Hz filter hid it (0.66)
+    pytest.param("friction needed |R_x| / R_y (truth)", id="friction-truth", marks=_known("0.87 (<= 0.8)")),
+    pytest.param("friction needed |R_x| / R_y (analysis", id="friction-analysis",
+                 marks=_known("0.85 at 20 Hz (the truth's 0.87; 0.66 at 10 Hz)")),
+    pytest.param("R_y >= 0 in contact (truth)", id="pull-truth"),  # the reaction never pulls (-1.6e-14 BW)
+    pytest.param("R_y >= 0 in contact (analysis", id="pull-analysis"),  # 0.13 BW at 20 Hz
     # the solver keeps hips and ankles on their range bounds at the nodes; the curves between them overshoot
     pytest.param("joints within range", id="ranges",
                  marks=_known("right hip -60.9 deg (range -40) at t = 1.19 s, left hip -66.7 deg at 0.64 s, right "
                               "ankle -65.8 deg, right shoulder -77.9 deg, knees -7.8 / -11.6 deg (range -5)")),
-    pytest.param("flights ballistic", id="ballistic"),  # residual <= 1e-6 BW on the exact motion (5e-15 measured)
+    pytest.param("flights ballistic", id="ballistic"),  # residual <= 1e-6 BW on the exact motion (6e-15 measured)
     pytest.param("contact times", id="contact-times"),  # 0.150 / 0.180 / 0.200 s
     pytest.param("peak vertical reaction", id="peaks"),  # 3.90 / 4.98 / 5.23 BW, within 3-6 BW
-    pytest.param("knee extension / ankle plantar flexion", id="torque-signs",
-                 marks=_known("knee extension positive in 55 % of the jump's contact and 89 % of the step's, ankle "
-                              "plantar flexion in 88 / 89 % of the hop and step (analysis; >= 90 % asked)")),
+    # the rebuilt motion's own torques: the stance knee flexes in the step's and jump's ball sub-phase
+    pytest.param("knee extension / ankle plantar flexion torque positive (truth)", id="torque-signs-truth",
+                 marks=_known("knee extension 94 / 72 / 55 % of the hop's, step's and jump's contact, ankle "
+                              "plantar flexion 81 % of the hop's (truth; >= 90 % asked)")),
+    pytest.param("knee extension / ankle plantar flexion torque positive (analysis", id="torque-signs-analysis",
+                 marks=_known("knee extension 88 / 72 / 50 %, ankle plantar flexion 88 % of the hop's (analysis "
+                              "at 20 Hz; the 10 Hz analysis 94 / 89 / 55 %)")),
     pytest.param("static optimization feasible", id="muscles",
-                 marks=_known("89 % of the 54 contact frames feasible without reserves (>= 95 % asked)")),
-    pytest.param("analysis (10 Hz) gives the true peaks back", id="peak-recovery",
-                 marks=_known("the step's and jump's peaks 10.5 % and 10.9 % low after the 10 Hz filter (2 % asked); "
-                              "the hop's 1.2 %")),
+                 marks=_known("94 % of the 54 contact frames feasible without reserves at 20 Hz, 89 % at 10 Hz "
+                              "(>= 95 % asked)")),
+    # the 20 Hz response keeps every true peak within 1 %: 0.2 / 1.1 / 1.4 % through the whole pipeline
+    pytest.param("true peaks given back", id="peak-recovery"),
 ]
 
 
 @pytest.fixture(scope="module")
-def checks(model, data, solution):
-    return {c["check"]: c for c in motion_checks(model, data, solution)}
+def checked(model, data):
+    """The pass/fail analysis: the committed markers at check_cutoff's cut-off (20 Hz for the 100 Hz markers)."""
+    from jumper.synthesis.run import analyze_synthetic
+
+    return analyze_synthetic(model, data, check_cutoff(data))
+
+
+@pytest.fixture(scope="module")
+def checks(model, data, checked, solution):
+    return {c["check"]: c for c in motion_checks(model, data, checked, check_cutoff(data), solution)}
 
 
 @pytest.mark.parametrize("name", CHECKS)
@@ -64,6 +83,109 @@ def test_must_show(checks, name):
     found = [c for key, c in checks.items() if key.startswith(name)]
     assert len(found) == 1, sorted(checks)
     assert found[0]["passed"], found[0]
+
+
+def test_every_analysis_check_carries_its_10_hz_value(checks):
+    # the paper's comparison beside each pass/fail analysis check: the 10 Hz peaks lose 10.5 / 10.9 % (step, jump)
+    analysed = {k: c for k, c in checks.items() if "analysis at 20 Hz" in k}
+    assert len(analysed) == 6 and all("at_10hz" in c for c in analysed.values())
+    assert analysed["true peaks given back (analysis at 20 Hz)"]["at_10hz"] == "1.2% / 10.5% / 10.9%"
+
+
+def test_the_checks_cutoff_follows_its_rule(data):
+    # the rule: the lowest cut-off of the 5 Hz grid from 10 Hz whose response keeps every true peak within 1 %
+    fc = check_cutoff(data)
+    assert fc == 20.0  # measured on the committed jump's 100 Hz markers
+    assert max(abs(x) for x in filter_peak_losses(data, fc)) <= FILTER_BUDGET
+    assert max(abs(x) for x in filter_peak_losses(data, fc - CUTOFF_STEP)) > FILTER_BUDGET
+    # at the paper's 10 Hz the response alone takes ~10 % off the step's and jump's peaks (they rise in 25 ms)
+    assert [round(x, 3) for x in filter_peak_losses(data, 10.0)] == [0.008, 0.102, 0.107]
+
+
+def test_filter_loss_of_a_half_sine_is_the_responses(data):
+    # a half-sine pulse of T = 0.15 s at 1 kHz through the 10 Hz filter: the continuous response
+    # |H(f)| = 1 / (1 + (f / f_c)^4), applied by FFT on a 20 s window, takes 1.99 % off its peak; the digital filter
+    # (bilinear transform, warping f_c by tan(pi f_c / f_s) / (pi f_c / f_s) - 1 = 0.03 %) agrees to 0.05 points
+    t = np.arange(-1.0, 1.0, 1e-3)
+    pulse = np.where((t >= 0) & (t <= 0.15), np.sin(np.pi * np.clip(t, 0, 0.15) / 0.15), 0.0)
+    fake = {"t": t, "support": np.where(pulse > 0, Support.RIGHT, Support.FLIGHT),
+            "truth_ground_reaction": np.c_[0 * t, pulse, 0 * t]}
+    fs, window = 20000.0, np.arange(-10.0, 10.0, 1 / 20000.0)
+    dense = np.where((window >= 0) & (window <= 0.15), np.sin(np.pi * window / 0.15), 0.0)
+    f = np.fft.rfftfreq(len(window), 1 / fs)
+    continuous = 1 - np.fft.irfft(np.fft.rfft(dense) / (1 + (f / 10.0) ** 4), len(window)).max()
+    assert abs(continuous - 0.0199) < 5e-4
+    assert abs(filter_peak_losses(fake, 10.0)[0] - continuous) < 5e-4
+
+
+@pytest.mark.parametrize(
+    ("rate", "message"),
+    [
+        (25.0, "no cut-off below 10 Hz"),  # 0.8 of the Nyquist frequency is the paper's 10 Hz: nothing to search
+        (22.0, "no cut-off below 8.8 Hz"),  # below it
+    ],
+)
+def test_check_cutoff_needs_a_fast_enough_record(rate, message):
+    t = np.arange(0.0, 2.0, 1 / rate)
+    fake = {"t": t, "support": np.where((t > 0.5) & (t < 0.7), Support.RIGHT, Support.FLIGHT),
+            "truth_ground_reaction": np.c_[0 * t, ((t > 0.5) & (t < 0.7)) * 1.0, 0 * t]}
+    with pytest.raises(jumper.JumperError, match=message):
+        check_cutoff(fake)
+
+
+@pytest.fixture(scope="module")
+def switches(model, data):
+    """{event: (before, after)}: the motion sampled H before and after each switch, each a dict of one frame."""
+    nodes, _ = read_nodes(model)
+    names = [e for e in data["events"] if e not in ("START", "END")]
+    times = np.array([data["events"][e] + s for e in names for s in (-H, H)])
+    m = committed_motion(model, nodes, 100.0, times=times)
+    frames = [{"q": m.q[k], "v": m.v[k], "a": m.a[k], "support": int(m.support[k]), "subphase": int(m.subphase[k])}
+              for k in range(len(times))]
+    return {e: (frames[2 * k], frames[2 * k + 1]) for k, e in enumerate(names)}
+
+
+H = 1e-7
+"""Half the gap [s] across each switch at which the motion is sampled on both sides."""
+
+
+@pytest.mark.parametrize("event", [f"{e}{n}" for n in (1, 2, 3) for e in ("TD", "FLAT", "BALL", "TO")])
+def test_pieces_meet_in_position_and_rate_at_every_switch(switches, event):
+    # every piece starts from its predecessor's end state in q and v (the take-off fix of 2026-12-15: flights start
+    # from the contact's take-off configuration; before it the toe was 2.4-4.6 mm up 1 ms after take-off).
+    # Sampled h = 1e-7 s either side of a switch, a C1 q gives q+ - q- = h (v+ + v-) up to h^2 (|a+| + |a-|) / 2
+    # (Taylor to second order; the accelerations may step), plus the flights' quadrature error (their root angle is
+    # integrated on steps <= 10 ms: 1.9e-7 rad from the 1 kHz integral), bounded by 1e-6; a continuous v gives
+    # v+ - v- = h (a+ + a-) up to h^2 |jerk| <= 1e-5 (|jerk| < 1e9 rad/s^3, 100 times the swing ankle's). A velocity
+    # jump the size of the touch-down's leg-rate corrections (0.06-0.15 rad/s) or a position jump of 1e-5 fails.
+    before, after = switches[event]
+    q_gap = np.abs(after["q"] - before["q"] - H * (after["v"] + before["v"]))
+    assert np.all(q_gap <= H * H * (np.abs(after["a"]) + np.abs(before["a"])) + 1e-6), q_gap.max()
+    v_gap = np.abs(after["v"] - before["v"] - H * (after["a"] + before["a"]))
+    assert v_gap.max() <= 1e-5, v_gap.max()
+    assert (before["subphase"], after["subphase"]) != (after["subphase"], before["subphase"])  # a switch is between
+
+
+@pytest.mark.parametrize(("event", "point", "pinned"), [
+    (f"TD{n}", "heel", "after") for n in (1, 2, 3)] + [(f"TO{n}", "toe", "before") for n in (1, 2, 3)])
+def test_the_landing_point_arrives_at_rest_and_the_leaving_one_leaves_from_rest(model, switches, event, point,
+                                                                                pinned):
+    # impulse-free switches: the heel arrives with zero velocity (an active landing), the toe leaves with zero
+    # velocity. On the pinned side it is still to round-off; on the free side h = 1e-7 s away it has moved only
+    # by its acceleration, |v| <= h |a| plus h^2 |jerk| and the flight's quadrature error, bounded by 1e-6 m/s
+    # (measured: at most 2.4e-8 m/s); a heel landing with the leg-rate error the touch-down correction removes
+    # (0.06-0.15 rad/s on a ~0.9 m leg: ~0.1 m/s) would fail by five orders
+    from jumper.model.kinematics import point_kinematics
+    from jumper.model.names import LEG_SEGMENTS
+
+    before, after = switches[event]
+    side = Support(max(before["support"], after["support"])).sides[0]
+    xy = model.heel_xy[side] if point == "heel" else model.toe_xy[side]
+    for state, still in ((before, pinned == "before"), (after, pinned == "after")):
+        _, vel, acc = point_kinematics(model, state["q"][None], state["v"][None], state["a"][None],
+                                       LEG_SEGMENTS[side][2], xy)
+        speed = float(np.linalg.norm(vel[0]))
+        assert speed <= (1e-12 if still else H * float(np.linalg.norm(acc[0])) + 1e-6), (state["subphase"], speed)
 
 
 def test_every_file_is_labelled_and_tied_to_the_model(model):
@@ -95,8 +217,6 @@ def test_markers_file_is_the_motion(model, rate):
 
 def test_files_are_what_the_code_builds_from_the_nodes(model, data):
     # deterministic construction: the shipped 100 Hz motion is committed_motion(nodes) to round-off
-    from jumper.synthesis.committed import committed_motion
-
     nodes, _ = read_nodes(model)
     motion = committed_motion(model, nodes, 100.0)
     assert np.array_equal(motion.support, data["support"]) and np.array_equal(motion.subphase, data["subphase"])
@@ -136,6 +256,7 @@ def test_the_feet_roll_heel_flat_ball(data):
         (lambda m: synthesize(m, rate=150.0), "sampled at 100 and 200 Hz"),  # only the committed rates
         (lambda m: synthesize(m, noise_mm=-1.0), "marker noise must be >= 0"),  # noise is a standard deviation
         (lambda m: load_committed(m, 100.0, folder="/nonexistent"), "no committed triple jump"),  # no files
+        (lambda m: committed_motion(m, read_nodes(m)[0], 100.0, times=[0.2, 0.1]), "one increasing array"),  # back
     ],
 )
 def test_bad_requests(model, call, message):

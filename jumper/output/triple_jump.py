@@ -39,16 +39,19 @@ def write_phase(run: TripleJumpRun, name: str, out_dir) -> Path:
     return out_dir
 
 
-def summary_table(summaries) -> str:
+def summary_table(summaries, cutoff: float = 10.0) -> str:
     """Markdown table: our peaks beside the paper's.
 
     Parameters
     ----------
     summaries : list of dict
         :func:`jumper.synthesis.run.summarize` of each phase.
+    cutoff : float
+        The Butterworth cut-off [Hz] of the analysis summarized (the paper's 10 Hz by default).
     """
+    which = "the paper's 10 Hz cut-off" if cutoff == 10.0 else f"a {cutoff:g} Hz cut-off (the paper's: 10 Hz)"
     lines = ["SYNTHETIC triple jump of the paper's subject (jumper.synthesis, a committed predictive simulation) - not "
-             "a measurement. Peaks: the analysis of the markers at the paper's 10 Hz cut-off, the ground truth in "
+             f"a measurement. Peaks: the analysis of the markers at {which}, the ground truth in "
              "brackets [ ], the paper's in parentheses ( ).", "",
              "| phase | contact [s] (paper) | heel / flat / ball [s] | peak R_y [BW] [truth] (paper) | peak R [BW] (paper) "
              "| peak R_x [BW] (paper 1-1.5) |"
@@ -83,18 +86,30 @@ WHY_DIFFERENT = (
     "and valleys): compare the analysis with the truth in brackets.")
 
 
-def checks_markdown(checks) -> list[str]:
-    """Lines of the "Must show" checks table: check, figure, value, limit, pass / FAIL.
+def checks_markdown(checks, check_cutoff=None, losses=None) -> list[str]:
+    """Lines of the "Must show" checks table: check, figure, value, limit, pass / FAIL, value at the paper's 10 Hz.
 
     Parameters
     ----------
     checks : list of dict
         :func:`jumper.synthesis.checks.motion_checks`.
+    check_cutoff : float, optional
+        The cut-off [Hz] of the pass/fail analysis, explained above the table when given.
+    losses : list of float, optional
+        Share of each contact's true peak the 10 Hz filter's response alone takes
+        (:func:`jumper.synthesis.checks.filter_peak_losses`), said with it.
     """
-    lines = ["", "Physical checks of the committed motion (issue 13, jumper.synthesis.checks):", "",
-             "| check | figure | value | limit | result |", "|---|---|---|---|---|"]
-    lines += [f"| {c['check']} | {c['figure']} | {c['value']} | {c['limit']} | {'pass' if c['passed'] else 'FAIL'} |"
-              for c in checks]
+    lines = ["", "Physical checks of the committed motion (issue 13, jumper.synthesis.checks):", ""]
+    if check_cutoff is not None:
+        lines += [f"The markers are noise-free, so the analysis that passes or fails runs at {check_cutoff:g} Hz: the "
+                  "lowest cut-off (5 Hz steps from 10 Hz) whose response keeps every contact's true peak within 1 % "
+                  "(jumper.synthesis.checks.check_cutoff). The last column is the same public analysis at the "
+                  "paper's 10 Hz, for the comparison with the paper, not pass / fail"
+                  + (": the 10 Hz filter alone takes " + " / ".join(f"{x:.1%}" for x in losses) + " off the hop's, "
+                     "step's and jump's true peaks (they rise to 4-5 BW within 25 ms)." if losses else "."), ""]
+    lines += ["| check | figure | value | limit | result | at 10 Hz (paper's cut-off) |", "|---|---|---|---|---|---|"]
+    lines += [f"| {c['check']} | {c['figure']} | {c['value']} | {c['limit']} | {'pass' if c['passed'] else 'FAIL'} | "
+              f"{c.get('at_10hz', '')} |" for c in checks]
     return lines
 
 
@@ -106,13 +121,15 @@ def summary_markdown(run: TripleJumpRun) -> str:
     run : TripleJumpRun
         From :func:`jumper.synthesis.run.run_triple_jump`.
     """
-    lines = ["", WHY_DIFFERENT] + checks_markdown(run.checks)
+    settings = run.settings
+    lines = ["", WHY_DIFFERENT] + checks_markdown(run.checks, settings.get("check_cutoff"),
+                                                  settings.get("filter_peak_loss_10hz"))
     lines += ["", "Joint angles of the synthetic motion outside the anatomical ranges (jumper.synthesis.ranges):", ""]
     lines += [f"- {line}" for line in run.range_lines] or ["- none"]
     lines += ["", "Contact geometry of the synthetic motion (jumper.synthesis.contact_checks: heel below the runway, "
               "a point on the runway sliding, centre of pressure off the foot):", ""]
     lines += [f"- {line}" for line in run.contact_lines] or ["- none"]
-    return summary_table(run.summaries) + "\n".join(lines) + "\n"
+    return summary_table(run.summaries, float(settings.get("cutoff", 10.0))) + "\n".join(lines) + "\n"
 
 
 def write_triple_jump(run: TripleJumpRun, out_dir) -> Path:
@@ -140,5 +157,7 @@ def write_triple_jump(run: TripleJumpRun, out_dir) -> Path:
     write_text(out / "summary.md", summary_markdown(run))
     write_text(out / "summary.json", json.dumps({"label": "SYNTHETIC triple jump (jumper.synthesis) - not a measurement",
                                                  "phases": run.summaries, "checks": run.checks,
+                                                 "check_cutoff_hz": settings.get("check_cutoff"),
+                                                 "filter_peak_loss_10hz": settings.get("filter_peak_loss_10hz"),
                                                  "why_the_peaks_differ": WHY_DIFFERENT}, indent=2))
     return out

@@ -7,9 +7,11 @@ fixes only a_k + a_k+1) and its pinned points are still only on average (v_k + v
 contact and flight laws hold exactly at every instant:
 
 * curves: quintic splines (C4) through the node values of the 13 hinge angles phi (+Z, paper order), one per
-  contact and per flight, their rates and accelerations at both ends prescribed (so the motion is C2 across every
-  switch); the foot's absolute angle theta_f the same way in the heel and ball sub-phases (rate and acceleration
-  zero where they meet the flat one) and constant in the flat sub-phase;
+  contact, their rates and accelerations at both ends prescribed, and clamped cubics (rates prescribed) in the
+  flights (:func:`jumper.synthesis.curves.clamped`), so q and v are continuous across every switch and the
+  hinge accelerations step there (up to 1.7e4 rad/s^2 on the swinging ankle); the foot's absolute angle theta_f
+  as the contact's hinges in the heel and ball sub-phases (rate and acceleration zero where they meet the flat
+  one) and constant in the flat sub-phase;
 * contacts: the pinned point (the heel in the heel and flat sub-phases, the toe landmark in the ball one) stays
   exactly where it arrived; the centre of mass follows the solver's reaction and the angular momentum its moment
   with the force at the heel, the toe, or between them (:meth:`_Builder.contact`); the root follows
@@ -42,7 +44,7 @@ from jumper.model.loading import GRAVITY
 from jumper.model.names import LEG_SEGMENTS
 from jumper.model.vocabulary import CODE_DTYPE, Support
 from jumper.synthesis.curves import bumped, clamped, quintic, reference, triple
-from jumper.synthesis.motion import flight_state, momentum_rate, stance_state
+from jumper.synthesis.motion import flight_evaluator, flight_state, momentum_rate, stance_state
 from jumper.synthesis.nodes import CommittedMotion, Nodes
 from jumper.synthesis.phases import Mode
 from jumper.synthesis.switches import _point, _point_xy, still_velocity, zero_force_acceleration
@@ -55,16 +57,6 @@ def _foot_angle(model, side, x):
     """Return the foot's absolute angle (or rate, acceleration) from q (or v, a) rows (N, 16)."""
     foot = LEG_SEGMENTS[side][2]
     return x[:, 2] + hinge_angles(model, x) @ model.path_to[foot, 1:]
-
-
-def _flight(model, t0, state, phi):
-    """Return the evaluator t -> (q, v, a) of a flight from ``state`` (q, v) at t0; ``phi`` a spline or a phi_of_t function."""
-    phi_of_t = phi if not hasattr(phi, "derivative") else (lambda s: triple(phi, s))
-
-    def evaluate(t):
-        return flight_state(model, t0, state, t, phi_of_t)
-
-    return evaluate
 
 
 class _Builder:
@@ -293,11 +285,11 @@ class _Builder:
         rates = hinge_angles(model, v0[None])[0], hinge_angles(model, a0[None])[0]
         if i == 0:  # approach: backwards from the first touch-down
             phi = clamped(tn, values, ref(tn[0], 1), rates[0])
-            self.pieces.append((tn[0], tn[-1], _flight(model, tn[-1], (q0, v0), phi), Mode.FLIGHT, None))
+            self.pieces.append((tn[0], tn[-1], flight_evaluator(model, tn[-1], (q0, v0), phi), Mode.FLIGHT, None))
             return None, offset
         if i == len(n.subphases) - 1:  # the last flight: forwards, free end
             phi = clamped(tn, values, rates[0], ref(tn[-1], 1))
-            self.pieces.append((tn[0], tn[-1], _flight(model, tn[0], (q0, v0), phi), Mode.FLIGHT, None))
+            self.pieces.append((tn[0], tn[-1], flight_evaluator(model, tn[0], (q0, v0), phi), Mode.FLIGHT, None))
             return None, offset
         # the landing posture: the node's hinges and root angle; the heel on the runway at the flight's end
         side = n.subphases[i + 1][2]
@@ -339,13 +331,13 @@ class _Builder:
             raise JumperError(f"committed motion: the {name} flight's root angle misses the touch-down by {res:.2e} rad")
         self.corrections["flight_bumps"][name] = [float(x) for x in c]
         phi_of_t = bumped(phi, times[0], times[-1], c)
-        evaluate = _flight(model, times[0], (q0, v0), phi_of_t)
+        evaluate = flight_evaluator(model, times[0], (q0, v0), phi_of_t)
         self.pieces.append((times[0], times[-1], evaluate, Mode.FLIGHT, None))
         end = tuple(x[-1] for x in evaluate(grid))
         return end, offset + (T - T_nodes)
 
 
-def committed_motion(model, nodes: Nodes, rate: float) -> CommittedMotion:
+def committed_motion(model, nodes: Nodes, rate: float, times=None) -> CommittedMotion:
     """Return the exact C2 motion of ``nodes`` for ``model`` sampled at ``rate`` [Hz] (module docstring).
 
     Parameters
@@ -357,9 +349,26 @@ def committed_motion(model, nodes: Nodes, rate: float) -> CommittedMotion:
         From :func:`jumper.synthesis.nodes.nodes_from_json`.
     rate : float
         Sampling rate [Hz].
+    times : array (N,), optional
+        Increasing times [s] to sample instead of the rate's grid (e.g. either side of each switch, to check that
+        the pieces meet; a piece starts at its switch).
     """
     if not rate > 0:
         raise JumperError(f"committed motion: rate must be > 0 Hz, got {rate!r}")
+    if times is not None and (np.ndim(times) != 1 or np.any(np.diff(times) <= 0)):
+        raise JumperError("committed motion: times must be one increasing array")
+    b = build_pieces(model, nodes)
+    t_end = b.pieces[-1][1]
+    t = (float(nodes.t[0]) + np.arange(0.0, t_end - nodes.t[0] + 1e-9, 1.0 / rate) if times is None
+         else np.asarray(times, dtype=float))
+    q, v, a, support, subphase = sample_pieces(b, t)
+    events = {"START": float(nodes.t[0]), **b.events, "END": float(t_end)}
+    return CommittedMotion(t, q, v, a, support, subphase, dict(sorted(events.items(), key=lambda e: e[1])),
+                           float(rate), b.corrections)
+
+
+def build_pieces(model, nodes: Nodes) -> _Builder:
+    """Build every piece of the motion of ``nodes`` in time order (``.pieces``: t0, t1, evaluator, mode, side)."""
     subs = nodes.subphases
     if subs[0][1] != Mode.FLIGHT or subs[-1][1] != Mode.FLIGHT or len(subs) % 4 != 1:
         raise JumperError("committed motion: expected flight, (heel, flat, ball, flight) per contact")
@@ -376,8 +385,11 @@ def committed_motion(model, nodes: Nodes, rate: float) -> CommittedMotion:
     for i in range(1, len(subs) - 1, 4):
         to = b.contact(i, offset, td)
         td, offset = b.flight(i + 3, offset, to)
-    t_end = b.pieces[-1][1]
-    t = float(nodes.t[0]) + np.arange(0.0, t_end - nodes.t[0] + 1e-9, 1.0 / rate)
+    return b
+
+
+def sample_pieces(b: _Builder, t):
+    """q, v, a (N, 16), support and sub-phase codes (N,) of the built motion at increasing times t (N,) [s]."""
     q, v, a = (np.empty((len(t), 16)) for _ in range(3))
     support = np.full(len(t), Support.FLIGHT, dtype=CODE_DTYPE)
     subphase = np.zeros(len(t), dtype=np.int8)
@@ -390,6 +402,4 @@ def committed_motion(model, nodes: Nodes, rate: float) -> CommittedMotion:
         subphase[rows] = int(mode)
         if side is not None:
             support[rows] = Support.of_side(side)
-    events = {"START": float(nodes.t[0]), **b.events, "END": float(t_end)}
-    return CommittedMotion(t, q, v, a, support, subphase, dict(sorted(events.items(), key=lambda e: e[1])),
-                           float(rate), b.corrections)
+    return q, v, a, support, subphase

@@ -24,6 +24,7 @@ from jumper.model.kinematics import (
 )
 from jumper.model.loading import GRAVITY
 from jumper.model.names import LEG_SEGMENTS
+from jumper.synthesis.curves import triple
 
 G_VEC = np.array([0.0, -GRAVITY])
 
@@ -126,6 +127,30 @@ def flight_state(model, t0, state0, times, phi_of_t):
     v[:, :2] = cd - vel_rel
     a[:, :2] = G_VEC - acc_rel
     return q, v, a
+
+
+QUADRATURE_GAP = 0.01
+"""Longest step [s] between the times at which a flight is evaluated (its root angle is integrated between them by
+Gauss-Legendre quadrature, :func:`jumper.synthesis.motion.flight_state`): wider gaps get evenly spaced interior
+times, so a few sparse times come out as accurate as the 100 Hz files (which have no wider gap)."""
+
+
+def flight_evaluator(model, t0, state, phi):
+    """Return the evaluator t -> (q, v, a) of a flight from ``state`` (q, v) at t0; ``phi`` a spline or a phi_of_t function."""
+    phi_of_t = phi if not hasattr(phi, "derivative") else (lambda s: triple(phi, s))
+
+    def evaluate(t):
+        t = np.asarray(t, dtype=float)
+        ordered = np.unique(np.r_[t0, t])
+        fill = [np.linspace(lo, hi, int(np.ceil((hi - lo) / QUADRATURE_GAP)) + 1)[1:-1]
+                for lo, hi in zip(ordered[:-1], ordered[1:], strict=True) if hi - lo > QUADRATURE_GAP + 1e-9]
+        if not fill:
+            return flight_state(model, t0, state, t, phi_of_t)
+        times = np.unique(np.r_[t, np.concatenate(fill)])
+        rows = np.searchsorted(times, t)
+        return tuple(x[rows] for x in flight_state(model, t0, state, times, phi_of_t))
+
+    return evaluate
 
 
 def stance_state(model, side, P, theta_foot, theta_trunk, com, phi, iterations=30, point_xy=None):

@@ -15,7 +15,7 @@ from jumper.analysis.coordinates import analyze_points
 from jumper.analysis.solution import InverseDynamicsSolution
 from jumper.errors import JumperError
 from jumper.model.vocabulary import Status
-from jumper.synthesis.checks import motion_checks
+from jumper.synthesis.checks import PAPER_CUTOFF, check_cutoff, filter_peak_losses, motion_checks
 from jumper.synthesis.committed_files import RATES, load_committed
 from jumper.synthesis.contact_checks import contact_report
 from jumper.synthesis.ranges import range_violations
@@ -163,9 +163,12 @@ class TripleJumpRun:
     range_lines, contact_lines : list of str
         Joint angles outside the anatomical ranges; contact geometry (heel, slide, centre of pressure).
     checks : list of dict
-        :func:`jumper.synthesis.checks.motion_checks` of the motion and this analysis.
+        :func:`jumper.synthesis.checks.motion_checks` of the motion, of its analysis at ``settings["check_cutoff"]``
+        (pass / fail) and at the paper's 10 Hz (``at_10hz``), both without reserves.
     settings : dict
-        rate [Hz], noise_mm, seed, cutoff [Hz].
+        rate [Hz], noise_mm, seed, cutoff [Hz] (of ``solution``), check_cutoff [Hz] (of the checks:
+        :func:`jumper.synthesis.checks.check_cutoff`), filter_peak_loss_10hz (the share of each contact's true
+        peak the 10 Hz filter's response alone takes: :func:`jumper.synthesis.checks.filter_peak_losses`).
     """
 
     data: dict
@@ -191,7 +194,8 @@ def run_triple_jump(model, phases=("hop", "step", "jump"), rate=100.0, noise_mm=
     rate, noise_mm, seed
         As in :func:`synthesize`.
     cutoff : float
-        Butterworth cut-off [Hz].
+        Butterworth cut-off [Hz] of the analysis the files and panels show (default: the paper's 10 Hz). The
+        checks run their own analyses, at :func:`jumper.synthesis.checks.check_cutoff`'s and at 10 Hz.
     reserve_weight : float, optional
         Penalty c of reserve torques in the static optimization (cost sum sigma^3 [MPa^3] + c sum rho^2
         [N m]^2); None (default) flags the frames the muscles cannot carry instead.
@@ -206,6 +210,13 @@ def run_triple_jump(model, phases=("hop", "step", "jump"), rate=100.0, noise_mm=
     summaries = [summarize(sol, data, name) for name in phases]
     ranges = range_violations(model, data["q"], data["t"])
     contacts = contact_report(model, data["q"], data["support"], data["truth_ground_reaction"], data["t"])
-    checks = motion_checks(model, data, sol)
-    settings = {"rate": rate, "noise_mm": noise_mm, "seed": seed, "cutoff": cutoff}
+    fc = check_cutoff(data)
+    plain = reserve_weight is None
+
+    def without_reserves(at):
+        return sol if plain and at == cutoff else analyze_synthetic(model, data, at, **options)
+
+    checks = motion_checks(model, data, without_reserves(fc), fc, without_reserves(PAPER_CUTOFF))
+    settings = {"rate": rate, "noise_mm": noise_mm, "seed": seed, "cutoff": cutoff, "check_cutoff": fc,
+                "filter_peak_loss_10hz": filter_peak_losses(data, PAPER_CUTOFF)}
     return TripleJumpRun(data, sol, tuple(phases), summaries, ranges, contacts, checks, settings)
