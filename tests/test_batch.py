@@ -350,8 +350,12 @@ def test_local_cluster_on_synthetic_records_equals_the_serial_run(tmp_path, mode
     path.write_text('[defaults]\nmodel = "{models}/blajer2013_subject.urdf"\n\n[trials.exact]\nmarkers = "exact.csv"'
                     '\nsubject = "jumper"\n\n[trials.noisy]\nmarkers = "noisy.csv"\nsubject = "jumper"\n'
                     '\n[subjects.jumper]\n', encoding="utf-8")
+    environ = dict(os.environ)
     result = batch(path, tmp_path / "dask", workers=2)
     assert result.ok, result.failed()
+    # Dask's nannies write their workers' variables (OMP_NUM_THREADS, MALLOC_TRIM_THRESHOLD_, ...) into this
+    # process's environment: the batch puts it back
+    assert dict(os.environ) == environ
     for trial in read_manifest(path).trials:
         alone = run_trial(trial, trial.model, tmp_path / "serial" / trial.out, "test-code")
         assert alone.figures["digest"] == next(t for t in result.trials if t.name == trial.name).figures["digest"]

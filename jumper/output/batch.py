@@ -22,6 +22,7 @@ import contextlib
 import csv
 import json
 import os
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -48,6 +49,15 @@ from jumper.output.recording import write_recording
 from jumper.recordings.static_scaling import scale_from_static
 from jumper.recordings.writers import atomic_open, write_text
 
+START_METHOD = "fork" if sys.platform.startswith("linux") else "spawn"
+"""How the LocalCluster starts its worker processes. Forked on Linux: a worker begins with this process's modules
+(jumper, NumPy, Pinocchio, Matplotlib, Dask) already imported, where a spawned one imports them again (~2 s CPU per
+worker, measured on the shared trials: scripts/bench_batch.py). Spawned elsewhere (macOS: forking a process that has
+loaded its system frameworks is unsafe; Windows cannot fork)."""
+CLUSTER_CONFIG = {"distributed.worker.multiprocessing-method": START_METHOD, "distributed.worker.profile.enabled": False}
+"""Dask settings of the LocalCluster: the start method, and no statistical profiler in the workers (it samples
+the running task's stack every 10 ms for the dashboard, which a batch does not serve). A forked worker keeps this
+process's BLAS thread setting (Dask's OMP/OPENBLAS_NUM_THREADS=1 take effect only in a new interpreter)."""
 CONNECT_TIMEOUT = 5.0
 """Seconds to reach a scheduler before giving up (Dask's ``Client(timeout=...)``)."""
 STAMP, CONTACTS, TABLE, GROUP_CSV, MODELS = "stamp.json", "contacts.csv", "trials.csv", "group_curves.csv", "_models"
@@ -175,6 +185,15 @@ def run_trial(trial: Trial, model_path: Path, folder: Path, code: str) -> TrialR
     return TrialResult(trial.name, trial.subject, "ok", False, "", seconds, figures, folder)
 
 
+def _restore_environ(environ: dict) -> None:
+    """Put this process's environment back to ``environ`` (Dask's nannies write their workers' variables into it)."""
+    for name in set(os.environ) - set(environ):
+        del os.environ[name]
+    for name, value in environ.items():
+        if os.environ.get(name) != value:
+            os.environ[name] = value
+
+
 def _connect(scheduler, workers: int, stack: contextlib.ExitStack):
     """Return a Dask client on a new LocalCluster of ``workers`` processes, or on the scheduler at ``scheduler``."""
     try:
@@ -184,8 +203,15 @@ def _connect(scheduler, workers: int, stack: contextlib.ExitStack):
             from None
     if scheduler is None:
         # the scheduler always serves HTTP (health, metrics): on a free local port, without the dashboard
-        cluster = stack.enter_context(LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                                   dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False}))
+        import dask
+
+        environ = dict(os.environ)  # the nannies set the workers' variables here before starting them
+        stack.callback(_restore_environ, environ)
+        with dask.config.set(CLUSTER_CONFIG):
+            cluster = stack.enter_context(LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                                       dashboard_address="127.0.0.1:0",
+                                                       scheduler_kwargs={"dashboard": False}))
+        _restore_environ(environ)
         return stack.enter_context(Client(cluster, set_as_default=False))
     try:
         return stack.enter_context(Client(scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False))
