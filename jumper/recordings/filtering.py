@@ -22,9 +22,11 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy.interpolate import CubicSpline
-from scipy.signal import butter, filtfilt
+from scipy.signal import butter, lfilter, lfilter_zi
 
 from jumper.errors import JumperError
 from jumper.recordings.smoothing_splines import smoothing_splines
@@ -50,16 +52,40 @@ def uneven_step(t) -> int | None:
     return int(np.argmax(uneven)) if uneven.any() else None
 
 
+@lru_cache(maxsize=64)
+def _design(order: int, wn: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return the Butterworth low-pass (b, a) at the normalized cut-off ``wn`` and its step response's steady state.
+
+    ``scipy.signal.butter(order, wn)`` and ``scipy.signal.lfilter_zi(b, a)``, computed once per (order, wn); the
+    arrays are read-only, as every caller shares them.
+    """
+    b, a = butter(order, wn)
+    zi = lfilter_zi(b, a)
+    for arr in (b, a, zi):
+        arr.setflags(write=False)
+    return b, a, zi
+
+
 def butterworth(x: np.ndarray, rate: float, cutoff: float = 10.0, order: int = 2) -> np.ndarray:
-    """Zero-phase low-pass filter along axis 0; x (N, ...) sampled at ``rate`` [Hz], ``cutoff`` [Hz]."""
+    """Zero-phase low-pass filter along axis 0; x (N, ...) sampled at ``rate`` [Hz], ``cutoff`` [Hz].
+
+    ``scipy.signal.filtfilt(b, a, x, axis=0, padtype="odd", padlen=3 max(len(a), len(b)))``, step for step (the
+    same odd extension x_ext = [2 x_0 - x_(pad..1), x, 2 x_(N-1) - x_(N-2..N-1-pad)], the forward ``lfilter`` from
+    zi x_ext[0], the backward one from zi y[-1]), so the result is the same to the bit; the filter design is
+    cached (:func:`_design`) instead of recomputed per call.
+    """
     x = np.asarray(x, dtype=float)
     if not (0 < cutoff < rate / 2):
         raise JumperError(f"cut-off {cutoff} Hz must lie between 0 and the Nyquist frequency {rate / 2} Hz")
-    b, a = butter(order, cutoff / (rate / 2))
+    b, a, zi = _design(order, cutoff / (rate / 2))
     pad = 3 * max(len(a), len(b))
     if len(x) <= pad:
         raise JumperError(f"{len(x)} samples are too few to filter (need more than {pad})")
-    return filtfilt(b, a, x, axis=0, padtype="odd", padlen=pad)
+    ext = np.concatenate((2 * x[:1] - x[pad:0:-1], x, 2 * x[-1:] - x[-2 : -(pad + 2) : -1]))
+    z = zi.reshape((len(zi),) + (1,) * (x.ndim - 1))
+    y, _ = lfilter(b, a, ext, axis=0, zi=z * ext[:1])
+    y, _ = lfilter(b, a, y[::-1], axis=0, zi=z * y[-1:])
+    return y[::-1][pad:-pad]
 
 
 def butterworth_columns(x: np.ndarray, rate: float, cutoffs, order: int = 2) -> np.ndarray:
@@ -92,7 +118,7 @@ def settling_samples(rate: float, cutoff: float = 10.0, order: int = 2, toleranc
     That is log(tol) / log(r), r the largest pole radius of the digital Butterworth filter (0.80 at 10 Hz and
     200 Hz: 155 samples).
     """
-    _, a = butter(order, cutoff / (rate / 2))
+    _, a, _ = _design(order, cutoff / (rate / 2))
     r = float(np.abs(np.roots(a)).max())
     return int(np.ceil(np.log(tolerance) / np.log(r)))
 
@@ -120,7 +146,10 @@ def second_difference(x: np.ndarray, dt: float) -> np.ndarray:
     if len(x) < 4:
         raise JumperError(f"{len(x)} samples are too few for second differences (need 4)")
     out = np.empty_like(x)
-    out[1:-1] = (x[2:] - 2 * x[1:-1] + x[:-2]) / dt**2
+    inner = np.multiply(x[1:-1], 2, out=out[1:-1])  # (x[k+1] - 2 x[k] + x[k-1]) / dt^2 without temporaries
+    np.subtract(x[2:], inner, out=inner)
+    inner += x[:-2]
+    inner /= dt**2
     out[0] = (2 * x[0] - 5 * x[1] + 4 * x[2] - x[3]) / dt**2
     out[-1] = (2 * x[-1] - 5 * x[-2] + 4 * x[-3] - x[-4]) / dt**2
     return out

@@ -10,7 +10,8 @@ the points must span a person's size (:func:`jumper.recordings.marker_data.check
 from __future__ import annotations
 
 import csv
-from itertools import islice
+from itertools import islice, repeat
+from operator import itemgetter
 from pathlib import Path
 
 import numpy as np
@@ -91,13 +92,11 @@ def read_markers_csv(path) -> tuple[np.ndarray, dict, np.ndarray | None, str]:
     if len(t) < 2:
         raise JumperError(f"{path}: one frame (line {data_line}): a recording needs at least 2 (the default filter "
                           "more than 9)")
+    if has_support and not set(support) <= set(SUPPORT_LABELS):
+        k = next(k for k, label in enumerate(support) if label not in SUPPORT_LABELS)
+        raise JumperError(f"{path}: line {data_line + k}, column {len(header)} (support): unknown support label "
+                          f"{support[k]!r} (one of {', '.join(SUPPORT_LABELS)}, as written)")
     labels = np.array(support) if has_support else None
-    if labels is not None:
-        bad = ~np.isin(labels, SUPPORT_LABELS)
-        if bad.any():
-            k = int(np.argmax(bad))
-            raise JumperError(f"{path}: line {data_line + k}, column {len(header)} (support): unknown support label "
-                              f"{str(labels[k])!r} (one of {', '.join(SUPPORT_LABELS)}, as written)")
     points = {coords[2 * i][:-2]: arr[:, 1 + 2 * i : 3 + 2 * i] for i in range(len(coords) // 2)}
     return t, points, labels, comment
 
@@ -117,14 +116,19 @@ BLOCK = 50_000
 
 
 def _check_block(path, block, first_line, n_fields, n_numeric, blocks, support, has_support) -> None:
-    """Parse one block of data lines into ``blocks`` (and labels into ``support``), naming the first bad line."""
-    counts = [line.count(",") for line in block]
-    if any(c != n_fields - 1 for c in counts):
-        k = next(k for k, c in enumerate(counts) if c != n_fields - 1)
-        raise JumperError(f"{path}: line {first_line + k} has {counts[k] + 1} fields, expected {n_fields}")
+    """Parse one block of data lines into ``blocks`` (and labels into ``support``), naming the first bad line.
+
+    Field counts are checked per line only when the block could hold a bad one: its commas must total
+    (n_fields - 1) per line, numpy's parser must give one row per line (it fails on a line with fewer numeric fields
+    and skips blank ones) and, with a support column, every last field must be a label (a line short of its label
+    ends in a number). Together these leave no line with another count, so a good block costs no loop per line.
+    """
+    if "".join(block).count(",") != (n_fields - 1) * len(block):
+        _check_counts(path, block, first_line, n_fields)
     try:  # numpy's C parser; the loop below only names a bad line
-        blocks.append(np.loadtxt(block, delimiter=",", usecols=range(n_numeric), ndmin=2))
+        arr = np.loadtxt(block, delimiter=",", usecols=range(n_numeric), ndmin=2)
     except ValueError:
+        _check_counts(path, block, first_line, n_fields)
         for k, line in enumerate(block):
             row = line.rstrip("\n").split(",")
             try:
@@ -132,5 +136,19 @@ def _check_block(path, block, first_line, n_fields, n_numeric, blocks, support, 
             except ValueError:
                 raise JumperError(f"{path}: line {first_line + k}: not a number in {row!r}") from None
         raise
+    if len(arr) != len(block):
+        _check_counts(path, block, first_line, n_fields)
+    blocks.append(arr)
     if has_support:
-        support.extend(line[line.rfind(",") + 1 :].strip() for line in block)
+        labels = list(map(str.strip, map(itemgetter(2), map(str.rpartition, block, repeat(",")))))  # last field
+        if not set(labels) <= set(SUPPORT_LABELS):
+            _check_counts(path, block, first_line, n_fields)
+        support.extend(labels)
+
+
+def _check_counts(path, block, first_line, n_fields) -> None:
+    """Raise naming the first line of ``block`` whose field count is not ``n_fields``."""
+    counts = list(map(str.count, block, repeat(",")))
+    if counts.count(n_fields - 1) != len(counts):
+        k = next(k for k, c in enumerate(counts) if c != n_fields - 1)
+        raise JumperError(f"{path}: line {first_line + k} has {counts[k] + 1} fields, expected {n_fields}")

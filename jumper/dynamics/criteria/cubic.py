@@ -26,6 +26,8 @@ TOLERANCE = 1e-11
 MAX_ITERATIONS = 100
 BOUND_CURVATURE = 1e-6
 """Relative curvature given to stresses at a bound in the Newton matrix (see :func:`solve_cubic`)."""
+COMPACT = 0.75
+"""The rows still iterating are gathered into smaller arrays once they are fewer than this fraction of the rows."""
 WARM_STRIDE = 8
 """Every 8th frame is solved before its neighbours, which start from its multipliers (:func:`solve_cubic_series`)."""
 WARM_MIN = 1500
@@ -40,22 +42,6 @@ def solve(problem: StaticOptimizationProblem) -> StaticOptimizationResult:
 
 def _box_minimizer(w, lo, hi):
     return np.minimum(np.maximum(np.sqrt(np.maximum(w, 0.0) / 3.0), lo), hi)  # np.clip's value, less overhead
-
-
-def _solve3(A, r):
-    """Solve a batch of symmetric 3 x 3 systems A x = r (Cramer's rule: faster than LAPACK for tiny systems)."""
-    a, b_, c = A[:, 0, 0], A[:, 0, 1], A[:, 0, 2]
-    d, e, f = A[:, 1, 1], A[:, 1, 2], A[:, 2, 2]
-    c00, c01, c02 = d * f - e * e, c * e - b_ * f, b_ * e - c * d
-    c11, c12, c22 = a * f - c * c, b_ * c - a * e, a * d - b_ * b_
-    det = a * c00 + b_ * c01 + c * c02
-    r0, r1, r2 = r[:, 0], r[:, 1], r[:, 2]
-    x = np.empty((len(det), 3))
-    x[:, 0] = c00 * r0 + c01 * r1 + c02 * r2
-    x[:, 1] = c01 * r0 + c11 * r1 + c12 * r2
-    x[:, 2] = c02 * r0 + c12 * r1 + c22 * r2
-    x /= det[:, None]
-    return x
 
 
 # The batched products below are einsums over explicit index pairs: numpy's stacked matmul and linalg.det on
@@ -89,34 +75,106 @@ def _det(A):
 
 
 def _dual_value(mu, H, b, lo, hi, c_res):
+    g, s, _, _ = _dual_terms(mu, H, b, lo, hi, c_res)
+    return g, s
+
+
+def _dual_terms(mu, H, b, lo, hi, c_res):
+    """Dual value g (N,), box minimizer sigma (N, m) and the terms the solver reuses: w = H^T mu (N, m), mu^T b (N,).
+
+    ``g(mu) = sum(sigma^3 - w sigma) + mu^T b (- |mu|^2 / (4 c) with reserves)``; every row is computed on its own
+    (no arithmetic mixes frames), so a frame gets the same bits in any batch.
+    """
     w = _rmatvec(H, mu)
     s = _box_minimizer(w, lo, hi)
-    g = (s**3 - w * s).sum(axis=1) + (mu * b).sum(axis=1)
+    mb = (mu * b).sum(axis=1)
+    g = (s**3 - w * s).sum(axis=1) + mb
     if c_res is not None:
         g -= (mu**2).sum(axis=1) / (4 * c_res)
-    return g, s
+    return g, s, w, mb
+
+
+BACKTRACK_ROWS = 1 << 16
+"""Rows evaluated at once by :func:`_backtrack`: halvings x frames, so the stacked copies of H stay < ~15 MB."""
 
 
 def _backtrack(mu, step, g, H, b, lo, hi, c_res, halvings=40):
     """Halve the Newton steps of frames whose full step decreased the dual; returns their accepted (mu, g, sigma).
 
     Each frame takes t = 1/2, 1/4, ... (at most ``halvings``) until g(mu + t step) >= g(mu) - 1e-14 (1 + |g(mu)|).
-    The frames are gathered once and evaluated together at every halving (those already accepted keep their
-    values), so the arithmetic of each frame is that of one frame alone.
     """
+    return _backtrack_terms(mu, step, g, H, b, lo, hi, c_res, halvings)[:3]
+
+
+def _backtrack_terms(mu, step, g, H, b, lo, hi, c_res, halvings=40, block=8):
+    """:func:`_backtrack`, also returning w = H^T mu (N, m) and mu^T b (N,) of the accepted points.
+
+    The halvings are evaluated ``block`` at a time for all frames still looking, as one stacked batch (block x
+    frames rows, t = 2^-h exactly), and each frame takes the first t of the block that passes; a frame that passes
+    none after ``halvings`` keeps the last. Rows are independent in :func:`_dual_terms`, so every frame gets the
+    bits it would get halved alone, one t after the other.
+    """
+    n, k = mu.shape
     floor = g - 1e-14 * (1 + np.abs(g))
-    t = np.ones(len(g))
-    still = np.ones(len(g), dtype=bool)
-    mu_out, g_out, s_out = mu.copy(), g.copy(), np.empty((len(g), H.shape[2]))
-    for _ in range(halvings):
-        t[still] *= 0.5
-        mu_try = mu + t[:, None] * step
-        g_try, s_try = _dual_value(mu_try, H, b, lo, hi, c_res)
-        mu_out[still], g_out[still], s_out[still] = mu_try[still], g_try[still], s_try[still]
-        still &= g_try < floor
-        if not still.any():
-            break
-    return mu_out, g_out, s_out
+    out = [mu.copy(), g.copy(), np.empty((n, H.shape[2])), np.empty((n, H.shape[2])), np.empty(n)]
+    rows = np.arange(n)
+    done = 0
+    while rows.size and done < halvings:
+        size = max(1, min(block, halvings - done, BACKTRACK_ROWS // rows.size))
+        t = np.ldexp(1.0, -np.arange(done + 1, done + size + 1))  # 1/2, 1/4, ... exactly
+        mu_try = (mu[rows][None] + t[:, None, None] * step[rows][None]).reshape(-1, k)
+        stacked = [np.broadcast_to(x, (size, *x.shape)).reshape(-1, *x.shape[1:]) for x in (H[rows], b[rows])]
+        terms = [x.reshape(size, rows.size, *x.shape[1:]) for x in (mu_try, *_dual_terms(mu_try, *stacked, lo, hi,
+                                                                                            c_res))]
+        passed = ~(terms[1] < floor[rows])
+        found = passed.any(axis=0)
+        pick = np.where(found, np.argmax(passed, axis=0), size - 1)
+        for dest, x in zip(out, terms, strict=True):
+            dest[rows] = x[pick, np.arange(rows.size)]
+        rows = rows[~found]
+        done += size
+    return tuple(out)
+
+
+def _pair_products(H):
+    """H_i * H_j (N, p, m) for the p = k (k + 1) / 2 pairs i <= j of rows of H (N, k, m), row-major order."""
+    i, j = np.triu_indices(H.shape[1])
+    return H[:, i] * H[:, j]
+
+
+def _curvature(P, w):
+    """Return the pairs i <= j of H diag(w) H^T (N, p), sum_m (H_im H_jm) w_m, from :func:`_pair_products` P."""
+    return np.einsum("npm,nm->np", P, w)
+
+
+def _factor(h, k):
+    """Return what solving needs and the determinants (N,) of the symmetric matrices whose pairs i <= j are h (N, p).
+
+    k = 3: the cofactors (Cramer's rule, faster than LAPACK for tiny systems; the determinant is :func:`_det`'s
+    arithmetic); else the full matrices for LAPACK.
+    """
+    if k != 3:
+        full = np.empty((len(h), k, k))
+        i, j = np.triu_indices(k)
+        full[:, i, j] = full[:, j, i] = h
+        return full, np.linalg.det(full)
+    a, b_, c, d, e, f = h.T
+    cof = (d * f - e * e, c * e - b_ * f, b_ * e - c * d, a * f - c * c, b_ * c - a * e, a * d - b_ * b_)
+    return cof, a * cof[0] + b_ * cof[1] + c * cof[2]
+
+
+def _solve_factored(factors, det, r):
+    """Solve A x = r (N, k) for the matrices of :func:`_factor` (``factors``, ``det``); returns x (N, k)."""
+    if not isinstance(factors, tuple):
+        return np.linalg.solve(factors, r[..., None])[..., 0]
+    c00, c01, c02, c11, c12, c22 = factors
+    r0, r1, r2 = r[:, 0], r[:, 1], r[:, 2]
+    x = np.empty((len(det), 3))
+    x[:, 0] = c00 * r0 + c01 * r1 + c02 * r2
+    x[:, 1] = c01 * r0 + c11 * r1 + c12 * r2
+    x[:, 2] = c02 * r0 + c12 * r1 + c22 * r2
+    x /= det[:, None]
+    return x
 
 
 def kkt_residuals(H, b, sigma_mpa, mu, lo, hi, reserve=None):
@@ -199,61 +257,74 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
     """
     n, k, m = H.shape
     c = reserve_weight
-    eye = np.eye(k)
-    HHt = _gram(H)
-    solve = _solve3 if k == 3 else (lambda A, r: np.linalg.solve(A, r[..., None])[..., 0])
+    P = _pair_products(H)  # the curvature H diag(w) H^T is then one product per iteration
+    diagonal = [p for p, (i, j) in enumerate(zip(*np.triu_indices(k), strict=True)) if i == j]
     # start: least-norm stresses lifted into the box, then the multipliers that make them stationary
-    s0 = np.clip(_rmatvec(H, solve(HHt, b)), lo, hi)
+    factors, det = _factor(P.sum(axis=2), k)
+    s0 = np.clip(_rmatvec(H, _solve_factored(factors, det, b)), lo, hi)
     s0 = np.maximum(s0, lo + 0.05 * (hi - lo))
-    mu = solve(HHt, _matvec(H, 3 * s0**2))
+    mu = _solve_factored(factors, det, _matvec(H, 3 * s0**2))
     if mu0 is not None:
         warm = np.isfinite(mu0).all(axis=1)
         mu[warm] = mu0[warm]
-    g, s = _dual_value(mu, H, b, lo, hi, c)
-    iterations = np.zeros(n, dtype=int)
+    g, s, w, mb = _dual_terms(mu, H, b, lo, hi, c)
+    iterations = np.full(n, max_iter)
     scale = 1.0 + np.abs(b).max(axis=1)
     certified = np.zeros(n, dtype=bool)
     idx = np.arange(n)
-    # the frames still iterating, compacted only when some have finished (no gather while all are running)
-    Ha, sa, mua, ba, ga, sc = H, s, mu, b, g, scale
-    for _ in range(max_iter):
-        rho = mua / (2 * c) if c is not None else 0.0
-        grad = ba - _matvec(Ha, sa) - rho
-        keep = np.abs(grad).max(axis=1) > tol * sc
+    # the frames still iterating, compacted only when some have finished (no gather while all are running); a
+    # frame's stresses, multipliers and iteration count are written out when it leaves
+    active = [idx, H, P, s, mu, b, g, w, mb, scale]
+    alive = np.ones(n, dtype=bool)  # rows of the active arrays still iterating; the others stay put until compacted
+    for it in range(max_iter):
+        idx, Ha, Pa, sa, mua, ba, ga, wa, mba, sc = active
+        grad = ba - _matvec(Ha, sa)
+        if c is not None:
+            grad -= mua / (2 * c)
+        keep = (np.abs(grad).max(axis=1) > tol * sc) & alive
         if c is None:
             # Farkas certificate: mu^T b > max over the box of mu^T H sigma proves that no stress can do it
-            w = _rmatvec(Ha, mua)
-            reach = np.maximum(lo * w, hi * w).sum(axis=1)
-            proof = keep & ((mua * ba).sum(axis=1) - reach > 1e-9 * np.abs(mua).max(axis=1) * sc)
+            reach = np.maximum(lo * wa, hi * wa).sum(axis=1)
+            proof = keep & (mba - reach > 1e-9 * np.abs(mua).max(axis=1) * sc)
             certified[idx[proof]] = True
             keep &= ~proof
-        if not keep.any():
-            break
-        if not keep.all():
-            idx, Ha, sa, mua, ba, ga, sc, grad = (x[keep] for x in (idx, Ha, sa, mua, ba, ga, sc, grad))
+        gone = alive & ~keep
+        if gone.any():
+            s[idx[gone]], mu[idx[gone]], iterations[idx[gone]] = sa[gone], mua[gone], it
+            if not keep.any():
+                break
+            alive = keep
+            if keep.sum() < COMPACT * len(keep):  # gather the rows still iterating once enough have left
+                active = [x[keep] for x in active]
+                idx, Ha, Pa, sa, mua, ba, ga, wa, mba, sc = active
+                grad, alive = grad[keep], alive[keep]
         free = (sa > lo) & (sa < hi)
         # semismooth Newton: at a bound the box minimizer is flat (derivative 0); where the free stresses do not
         # span the three torques, a small positive curvature on the bounded ones keeps the 3 x 3 system definite,
         # so every step is an ascent direction of the concave dual
         inv = 1.0 / (6.0 * np.maximum(sa, lo))
-        hess = _gram(Ha, np.where(free, inv, 0.0))
+        hess = _curvature(Pa, np.where(free, inv, 0.0))
         if c is not None:
-            hess = hess + eye / (2 * c)
-        tr = np.trace(hess, axis1=1, axis2=2) / k
-        weak = _det(hess) <= 1e-9 * tr**k
+            hess[:, diagonal] += 1.0 / (2 * c)
+        tr = hess[:, diagonal].sum(axis=1) / k
+        factors, det = _factor(hess, k)
+        weak = det <= 1e-9 * tr**k
         if weak.any():
-            hw = Ha[weak]
-            hess[weak] += _gram(hw, np.where(free[weak], 0.0, BOUND_CURVATURE * inv[weak]))
-        step = solve(hess, grad)
+            hess[weak] += _curvature(Pa[weak], np.where(free[weak], 0.0, BOUND_CURVATURE * inv[weak]))
+            factors, det = _factor(hess, k)
+        step = _solve_factored(factors, det, grad)
+        step[~alive] = 0.0  # rows that have left keep their point (and pass the test below: no backtracking)
         # backtracking on the concave dual: accept the largest t in 1, 1/2, ... that does not decrease it
         mu_new = mua + step
-        g_new, s_new = _dual_value(mu_new, Ha, ba, lo, hi, c)
-        bad = np.flatnonzero(g_new < ga - 1e-14 * (1 + np.abs(ga)))
+        new = list(_dual_terms(mu_new, Ha, ba, lo, hi, c))
+        bad = np.flatnonzero(new[0] < ga - 1e-14 * (1 + np.abs(ga)))
         if bad.size:
-            mu_new[bad], g_new[bad], s_new[bad] = _backtrack(mua[bad], step[bad], ga[bad], Ha[bad], ba[bad], lo, hi, c)
-        mu[idx], g[idx], s[idx] = mu_new, g_new, s_new
-        mua, ga, sa = mu_new, g_new, s_new
-        iterations[idx] += 1
+            mu_new[bad], *rest = _backtrack_terms(mua[bad], step[bad], ga[bad], Ha[bad], ba[bad], lo, hi, c)
+            for x, y in zip(new, rest, strict=True):
+                x[bad] = y
+        active = [idx, Ha, Pa, new[1], mu_new, ba, new[0], new[2], new[3], sc]
+    else:
+        s[active[0]], mu[active[0]] = active[3], active[4]
     reserve = mu / (2 * c) if c is not None else np.zeros((n, k))
     primal, dual = kkt_residuals(H, b, s, mu, lo, hi, reserve if c is not None else None)
     status = new_status(n)

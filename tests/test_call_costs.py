@@ -1,0 +1,118 @@
+"""The fast paths that cut the fixed cost per call (issue 16) compute what the plain formulation computes.
+
+Bit for bit where the arithmetic is the same (the filter, Eq. 21, the backtracking blocks, the CSV checks); to
+round-off where only the order of a sum changed (the Newton curvature from pair products, the muscles' segment
+forces). The whole analysis against the code before these changes is compared by ``scripts/bench_short.py
+--compare`` (every output array of the bench motions and of DJ1, largest relative difference <= 1e-12).
+"""
+
+import numpy as np
+import pytest
+from scipy.signal import butter, filtfilt
+
+from jumper.dynamics.criteria import cubic
+from jumper.errors import JumperError
+from jumper.recordings.filtering import butterworth, second_difference
+from jumper.recordings.markers_csv import read_markers_csv
+
+
+@pytest.mark.parametrize("shape, rate, cutoff, order", [
+    ((200, 42), 200.0, 10.0, 2),  # the analysis' case: p (N, 42) at 200 Hz, the paper's filter
+    ((50,), 60.0, 6.0, 2),  # one column, a marker rate
+    ((120, 4, 2), 1000.0, 15.0, 4),  # more axes and a higher order (longer padding)
+    ((16, 3), 100.0, 49.0, 1),  # just above the padding, cut-off near Nyquist
+])
+def test_butterworth_is_filtfilt_bit_for_bit(shape, rate, cutoff, order):
+    x = np.cumsum(np.random.default_rng(len(shape)).normal(size=shape), axis=0)
+    b, a = butter(order, cutoff / (rate / 2))
+    expected = filtfilt(b, a, x, axis=0, padtype="odd", padlen=3 * max(len(a), len(b)))
+    assert np.array_equal(butterworth(x, rate, cutoff, order), expected)
+    assert np.array_equal(butterworth(x, rate, cutoff, order), expected)  # the cached design gives the same again
+
+
+def test_butterworth_design_cache_is_read_only():
+    from jumper.recordings.filtering import _design
+
+    b, a, zi = _design(2, 0.1)
+    with pytest.raises(ValueError, match="read-only"):
+        b[0] = 1.0  # shared by every call: nobody may change it
+
+
+@pytest.mark.parametrize("shape, dt", [
+    ((200, 42), 1 / 200),  # p at 200 Hz
+    ((4,), 0.01),  # the fewest samples Eq. 21 takes
+])
+def test_second_difference_is_the_plain_expression(shape, dt):
+    x = np.random.default_rng(1).normal(size=shape)
+    out = second_difference(x, dt)
+    assert np.array_equal(out[1:-1], (x[2:] - 2 * x[1:-1] + x[:-2]) / dt**2)  # no temporaries, same arithmetic
+
+
+def _problem(n, seed, scale=1.0):
+    """Random moment arms x areas H (n, 3, 9) [N m / MPa] and torques b (n, 3) [N m] growing 15-fold over the frames."""
+    rng = np.random.default_rng(seed)
+    H = rng.uniform(-0.05, 0.05, (n, 3, 9)) * 40
+    return H, rng.normal(size=(n, 3)) * 30 * scale * np.linspace(0.2, 3.0, n)[:, None]
+
+
+@pytest.mark.parametrize("block, rows", [
+    (1, cubic.BACKTRACK_ROWS),  # one halving at a time: the plain backtracking
+    (3, cubic.BACKTRACK_ROWS),  # blocks that do not divide the 40 halvings
+    (8, 16),  # the row cap forces one halving per batch
+])
+def test_backtracking_blocks_do_not_change_a_bit(block, rows, monkeypatch):
+    H, b = _problem(60, 2)
+    rng = np.random.default_rng(3)
+    mu, step = rng.normal(size=(60, 3)) * 50, rng.normal(size=(60, 3)) * 5e4  # far too long: many halvings
+    g, _ = cubic._dual_value(mu, H, b, 0.01, 0.6, None)
+    reference = cubic._backtrack_terms(mu, step, g, H, b, 0.01, 0.6, None)
+    monkeypatch.setattr(cubic, "BACKTRACK_ROWS", rows)
+    got = cubic._backtrack_terms(mu, step, g, H, b, 0.01, 0.6, None, block=block)
+    for x, y in zip(got, reference, strict=True):
+        assert np.array_equal(x, y)
+    # the extra terms are those of the accepted points
+    assert np.array_equal(got[3], cubic._rmatvec(H, got[0]))
+    assert np.array_equal(got[4], (got[0] * b).sum(axis=1))
+
+
+@pytest.mark.parametrize("k", [3, 2])  # the legs' 3 x 3 systems by cofactors; any other size by LAPACK
+def test_factored_solve_matches_numpy(k):
+    rng = np.random.default_rng(k)
+    H, w, r = rng.normal(size=(40, k, 9)), rng.uniform(0.5, 2.0, (40, 9)), rng.normal(size=(40, k))
+    A = (H * w[:, None, :]) @ np.swapaxes(H, 1, 2)
+    factors, det = cubic._factor(cubic._curvature(cubic._pair_products(H), w), k)
+    # round-off of sums of 9 products of O(1) numbers, conditioned by A (cond < 1e3 here)
+    assert np.allclose(det, np.linalg.det(A), rtol=1e-11, atol=0.0)
+    assert np.allclose(cubic._solve_factored(factors, det, r), np.linalg.solve(A, r[..., None])[..., 0],
+                       rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("compact", [1.01, 0.75, 0.0])  # gather at every departure, the default, never
+def test_compaction_changes_no_result(compact, monkeypatch):
+    """Rows that have left stay put in the arrays until gathered out, so when they go changes nothing."""
+    H, b = _problem(300, 5, scale=0.01)  # 216 frames solve in 0-12 iterations, 84 are infeasible
+    monkeypatch.setattr(cubic, "COMPACT", 1.01)
+    reference = cubic.solve_cubic(H, b, 0.01, 0.6)
+    monkeypatch.setattr(cubic, "COMPACT", compact)
+    got = cubic.solve_cubic(H, b, 0.01, 0.6)
+    assert len(set(reference.status.tolist())) == 2 and len(set(reference.iterations.tolist())) > 10
+    for name in ("sigma", "mu", "status", "iterations", "primal_residual", "dual_residual"):
+        assert np.array_equal(getattr(got, name), getattr(reference, name), equal_nan=True)
+
+
+_HEADER = "time,a_x,a_y,support\n"
+
+
+@pytest.mark.parametrize("rows, match", [
+    # a blank line and a line with twice the fields: the commas add up, the per-line check still names line 3
+    (["0.0,1,2,right\n", "\n", "0.02,1,2,right,0.03,1,2,right\n"], "line 3 has 1 fields, expected 4"),
+    # a line short of its label and one with an extra field: it ends in a number, so line 2 is named
+    (["0.0,1,2\n", "0.01,1,2,right,left\n"], "line 2 has 3 fields, expected 4"),
+    # a label that is not one: the fields are right, the label check names it
+    (["0.0,1,2,right\n", "0.01,1,2,Right\n"], "line 3, column 4 \\(support\\): unknown support label 'Right'"),
+])
+def test_csv_field_checks_name_the_line(tmp_path, rows, match):
+    path = tmp_path / "m.csv"
+    path.write_text(_HEADER + "".join(rows), encoding="utf-8")
+    with pytest.raises(JumperError, match=match):
+        read_markers_csv(path)
