@@ -8,7 +8,7 @@ import pytest
 
 import jumper
 from jumper.model.kinematics import joint_and_com_positions
-from jumper.model.vocabulary import Status
+from jumper.model.vocabulary import Status, Support
 from jumper.output import panels, playback
 from jumper.output.envelope import envelope, runs
 
@@ -168,3 +168,135 @@ def test_subphase_bands_one_collection_each_and_named(short, tmp_path, monkeypat
     first = drawn["fig"].axes[0]
     assert [len(c.get_paths()) for c in first.collections] == [2, 1, 2, 1]  # red (frames 3-4, 20), heel, flat, ball
     assert {"heel", "flat", "ball"} <= set(first.get_legend_handles_labels()[1])
+
+
+# --- long records in bounded memory: one leg's arrays on demand, one pass for both tables, one pass over q -------
+
+@pytest.fixture(scope="module")
+def recording(model, tmp_path_factory):
+    """A SYNTHETIC 300-frame right stance through analyze_recording, the pelvis pass in blocks of 64 frames;
+    frame 10 turned into a double-support frame whose left leg is kept in extra["other_leg"] (by hand)."""
+    from jumper.analysis import recording as rec
+    from jumper.export.peers import smooth_single_support
+    from jumper.recordings.markers_csv import write_markers_csv
+    from jumper.synthesis.truth import synthetic_markers
+
+    t, q, _, _ = smooth_single_support(model, duration=1.5, rate=200.0, seed=6)
+    path = write_markers_csv(tmp_path_factory.mktemp("rec") / "stance.csv", t, synthetic_markers(model, q),
+                             np.full(len(t), "right"), "SYNTHETIC test motion")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(rec, "COM_BLOCK", 64)  # 300 frames: five blocks, the last one short
+        analysis = rec.analyze_recording(model, path)
+    sol = analysis.solution
+    sol.support[10] = Support.DOUBLE
+    other = {name: np.full(getattr(sol, name).shape, np.nan) for name in rec.LEG_FIELDS}
+    for name in rec.LEG_FIELDS:
+        other[name][10] = -getattr(sol, name)[10]  # any numbers: the left leg's own
+    sol.extra["other_leg"] = other
+    return analysis
+
+
+def test_mean_centre_of_mass_height_from_the_pelvis_pass(model, recording):
+    from jumper.analysis.quality import _mean_com_height
+
+    # the same blocks, the same reductions: equal to the last bit, not only to round-off
+    assert recording.quality.com_height == _mean_com_height(model, recording.solution.q, block=64)
+
+
+@pytest.mark.parametrize("side, rows, source", [
+    ("right", "supporting", "contract"),  # the supporting leg: the contract's values
+    ("left", "supporting", "nan"),  # a leg that carries nothing: NaN
+    ("left", "double", "other"),  # the less loaded leg of a double-support frame: extra["other_leg"]
+    ("right", "double", "contract"),  # the more loaded one: the contract
+])
+@pytest.mark.parametrize("name", ["muscle_forces", "moment_arms", "joint_reactions"])
+def test_leg_values_built_on_demand(recording, side, rows, source, name):
+    from jumper.analysis.recording import leg_values
+
+    sol = recording.solution
+    where = np.arange(sol.n_frames) != 10 if rows == "supporting" else np.arange(sol.n_frames) == 10
+    got = leg_values(sol, side, name)[where]
+    expected = {"contract": getattr(sol, name)[where], "nan": np.full(got.shape, np.nan),
+                "other": sol.extra["other_leg"][name][where]}[source]
+    assert np.array_equal(got, expected, equal_nan=True)  # copies: bit for bit
+    assert np.array_equal(leg_values(sol, side, name, 2)[where], got[:, 2], equal_nan=True)  # one column alone
+
+
+@pytest.mark.parametrize("side, name, message", [
+    ("middle", "muscle_forces", "leg_values: side one of"),  # not a side
+    ("right", "muscle_stresses", "'muscle_stresses'"),  # not a per-leg array
+])
+def test_leg_values_refuses(recording, side, name, message):
+    from jumper.analysis.recording import leg_values
+
+    with pytest.raises(jumper.JumperError, match=message):
+        leg_values(recording.solution, side, name)
+
+
+def _reference_tables(sol) -> tuple[str, str]:
+    """results.csv and results.sto written the plain way, one value at a time (the rule of jumper.output.tables):
+    the CSV "" where NaN, labels quoted by the csv module; the STO every value %.9g as a float, a group 0 where one
+    of its values is not finite, its flags after the first five columns and the +Z torques last."""
+    import csv
+    import io
+
+    from jumper.model.vocabulary import Support, labels
+    from jumper.output import tables
+    from jumper.output.conventions import opensim_coordinate_names
+
+    cols = tables.result_table(sol)
+    text = io.StringIO()
+    writer = csv.writer(text, lineterminator="\n")
+    writer.writerow([c.name for c in cols])
+    for k in range(sol.n_frames):
+        row = []
+        for c in cols:
+            v = c.values[k]
+            if c.kind == "flag":
+                row.append("true" if v else "false")
+            elif c.kind in ("support", "status"):
+                row.append(labels([v], Support if c.kind == "support" else Status)[0])
+            else:
+                row.append("" if v != v else tables.FORMAT % v)
+        writer.writerow(row)
+    torques = [(f"{name}_moment", sol.joint_torques[:, j], tables._moment_group(j))
+               for j, name in enumerate(opensim_coordinate_names(sol.model)[3:])]
+    numbers = [(c.name, np.asarray(c.values, dtype=float), c.group) for c in cols] + torques
+    groups = list(dict.fromkeys(g for _, _, g in numbers if g is not None))
+    valid = {g: np.all([np.isfinite(v) for _, v, gg in numbers if gg == g], axis=0) for g in groups}
+    layout = numbers[:5] + [(f"valid_{g}", valid[g].astype(float), None) for g in groups] + numbers[5:]
+    lines = [f"results\nversion=1\nnRows={sol.n_frames}\nnColumns={len(layout)}\ninDegrees=no\n"
+             f"comment={tables._sto_comment(sol)}\nendheader\n" + "\t".join(name for name, _, _ in layout)]
+    for k in range(sol.n_frames):
+        lines.append("\t".join(tables.FORMAT % (v[k] if g is None or valid[g][k] else 0.0) for _, v, g in layout))
+    return text.getvalue(), "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("block", [7, 10_000])  # many blocks, a short last one; one block for the whole record
+def test_both_tables_in_one_pass_are_the_plain_writers_files(recording, tmp_path, monkeypatch, block):
+    from jumper.output import tables
+
+    monkeypatch.setattr(tables, "_BLOCK", block)
+    sol = recording.solution.take(slice(0, 60))
+    sol.status[[3, 4]] = Status.INFEASIBLE  # flagged frames: their muscles not computed
+    sol.muscle_forces[[3, 4]] = np.nan
+    sol.ground_reaction[5, 0] = np.inf  # "inf" in the CSV, its group 0 in the STO
+    sol.joint_torques[6, 0], sol.joint_torques[7, 0] = 0.0, -0.0  # the neck's moment is -tau: "-0" and "0"
+    csv_path, sto_path = tables.write_results_tables(sol, tmp_path / "results.csv", tmp_path / "results.sto")
+    csv_text, sto_text = _reference_tables(sol)
+    assert csv_path.read_text(encoding="utf-8") == csv_text
+    assert sto_path.read_text(encoding="utf-8") == sto_text
+    assert tables.write_results_csv(sol, tmp_path / "alone.csv").read_text(encoding="utf-8") == csv_text
+    alone = tables.write_results_sto(sol, tmp_path / "results.sto").read_text(encoding="utf-8")
+    assert alone == sto_text
+
+
+def test_both_tables_refuse_before_writing_either(recording, tmp_path):
+    from jumper.output import tables
+
+    sol = recording.solution.take(slice(0, 20))
+    sol.time = sol.time.copy()
+    sol.time[4] = np.nan  # OpenSim's Storage would stop reading at this row
+    with pytest.raises(jumper.JumperError, match="frame 4: column 'time' is not finite"):
+        tables.write_results_tables(sol, tmp_path / "results.csv", tmp_path / "results.sto")
+    assert not any(tmp_path.iterdir())  # neither file, nor a partial one

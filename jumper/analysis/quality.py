@@ -271,7 +271,28 @@ class QualityReport:
         return lines
 
 
-def _mean_com_height(model, q, block: int = 50_000) -> float:
+COM_BLOCK = 50_000
+"""Frames per block of the mean centre-of-mass height (:func:`com_height_sum`): bounded memory, and the same
+blocks wherever the sum is taken, so the mean is the same to the last bit."""
+
+
+def com_height_sum(model, C) -> float:
+    """Sum over a block of frames of the centre-of-mass height y_G = sum_i m_i C_i,y / m [m] from C (n, 14, 2) [m].
+
+    The arithmetic of :func:`jumper.model.kinematics.centre_of_mass` (the same C from q, the same reductions), so
+    the figure is the same whether C was computed for it or by another pass over the frames.
+
+    Parameters
+    ----------
+    model : JumperModel
+        Gives the segment masses m_i [kg].
+    C : array (n, 14, 2)
+        Segment centres of mass [m] of the block's frames.
+    """
+    return float(((C * model.masses[:, None]).sum(1) / model.masses.sum())[:, 1].sum())
+
+
+def _mean_com_height(model, q, block: int = COM_BLOCK) -> float:
     """Mean height [m] of the centre of mass over the frames of q (N, 16), in blocks of frames (bounded memory)."""
     if len(q) == 0:
         return float("nan")
@@ -281,7 +302,7 @@ def _mean_com_height(model, q, block: int = 50_000) -> float:
 
 def quality_report(analysis_inputs: dict, sol, model, subject: Subject, *, residual, contact, flight,
                    plates_force=None, kinematic_force=None, com_velocity=None, raw_p_worst=None,
-                   plates_match=None, notes=()) -> QualityReport:
+                   plates_match=None, notes=(), com_height=None) -> QualityReport:
     """Build the :class:`QualityReport` of an analysis (called by :func:`jumper.analysis.recording.analyze_recording`).
 
     Parameters
@@ -310,6 +331,9 @@ def quality_report(analysis_inputs: dict, sol, model, subject: Subject, *, resid
         The plates-vs-markers check.
     notes : iterable of str
         Notes of the readers and the analysis.
+    com_height : float, optional
+        Mean centre-of-mass height [m] over the frames when the caller has it (sums of :func:`com_height_sum` over
+        blocks of :data:`COM_BLOCK` frames, in order, divided by N); computed from ``sol.q`` otherwise.
     """
     t = sol.time if sol.time is not None else np.arange(sol.n_frames, dtype=float)
     G = model.mass * GRAVITY
@@ -331,7 +355,7 @@ def quality_report(analysis_inputs: dict, sol, model, subject: Subject, *, resid
     free_fall = float("nan")
     if kinematic_force is not None and flight.any():
         free_fall = float((kinematic_force[flight, 1] / model.mass - GRAVITY).mean())
-    com_height = _mean_com_height(model, sol.q)
+    com_height = _mean_com_height(model, sol.q) if com_height is None else float(com_height)
     hinge: dict = {"opening_mm": float("nan"), "joint": "", "frame": -1, "time": float("nan"), "advice": ""}
     if sol.n_frames and np.isfinite(sol.constraint_violation).any():
         k = int(np.nanargmax(sol.constraint_violation))

@@ -38,7 +38,7 @@ import numpy as np
 from jumper.analysis.consistency import check_force_times, check_marker_rate, plates_match, refuse_mismatch
 from jumper.analysis.coordinates import analyze_points, coordinates_from_points
 from jumper.analysis.pipeline import inverse_dynamics
-from jumper.analysis.quality import QualityReport, Subject, quality_report
+from jumper.analysis.quality import COM_BLOCK, QualityReport, Subject, com_height_sum, quality_report
 from jumper.analysis.solution import InverseDynamicsSolution
 from jumper.analysis.validation import EDGE
 from jumper.dynamics.contact import GroundContact
@@ -185,7 +185,7 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
             schedule, source = support_from_kinematics(t, points), "feet kinematics"
         sol = analyze_points(model, t, points, schedule, cutoff, smoothing, synthetic=synthetic, file=markers_path,
                              reserve_weight=reserve_weight, **options)
-        sol.joint_torques, residual = _on_pelvis(model, sol)
+        sol.joint_torques, residual, com_height = _on_pelvis(model, sol)
         _legs_from_contract(sol, np.zeros(sol.n_frames, dtype=bool))
         sol.extra["residual_pelvis"] = residual
         sol.extra["kinematic_force"] = sol.ground_reaction[:, :2] + sol.residual[:, :2]
@@ -195,7 +195,8 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
         raw_worst, _ = base_points_to_p(model, {k: np.asarray(v)[worst : worst + 1] for k, v in points.items()})
         inner = _inner(t)
         quality = quality_report(inputs, sol, model, subject, residual=residual, contact=np.zeros(len(t), bool),
-                                 flight=(schedule == Support.FLIGHT) & inner, raw_p_worst=raw_worst[0], notes=notes)
+                                 flight=(schedule == Support.FLIGHT) & inner, raw_p_worst=raw_worst[0], notes=notes,
+                                 com_height=com_height)
         return RecordingAnalysis(sol, markers_path, schedule, source, estimated, synthetic, torques_from, quality,
                                  points)
     t_f, raw_plates = read_forces(forces_path, axes)
@@ -216,8 +217,8 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
     elif not match.ok:
         notes.append(f"plates vs markers NOT consistent (lag {match.lag * 1e3:.0f} ms, r {match.correlation:.3f}); "
                      f"accepted because the check was turned off")
-    sol = _solve_with_plates(model, p, p_ddot, t, schedule, wrenches, md, torques_from, synthetic, reserve_weight,
-                             options)
+    sol, com_height = _solve_with_plates(model, p, p_ddot, t, schedule, wrenches, md, torques_from, synthetic,
+                                         reserve_weight, options)
     if filled is not None:
         sol.extra["gap_filled"] = filled
     notes.extend(_unmeasured_support(t, loaded, md.kinematic_force[:, 1], model.weight))
@@ -230,7 +231,7 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
     quality = quality_report(inputs, sol, model, subject, residual=md.residual, contact=loaded & inner,
                              flight=span & ~loaded & inner, plates_force=total, kinematic_force=md.kinematic_force,
                              com_velocity=np.gradient(com_y, t), raw_p_worst=p[worst], plates_match=match,
-                             notes=notes)
+                             notes=notes, com_height=com_height)
     return RecordingAnalysis(sol, markers_path, schedule, "plates", estimated, synthetic, torques_from, quality, points)
 
 
@@ -259,8 +260,11 @@ def _inner(t) -> np.ndarray:
 
 
 def _solve_with_plates(model, p, p_ddot, t, schedule, wrenches, md, torques_from, synthetic, reserve_weight,
-                       options) -> InverseDynamicsSolution:
-    """Solve with plates: determinate where the paper's mode applies, the measured-force mode elsewhere."""
+                       options) -> tuple[InverseDynamicsSolution, float]:
+    """Solve with plates: determinate where the paper's mode applies, the measured-force mode elsewhere.
+
+    Returns the solution and its mean centre-of-mass height [m] (:func:`_on_pelvis`).
+    """
     measured = schedule != Support.FLIGHT if torques_from == "plates" else schedule == Support.DOUBLE
     sol = inverse_dynamics(model, p, p_ddot, np.where(measured, Support.FLIGHT, schedule).astype(CODE_DTYPE),
                            time=t, synthetic=synthetic, reserve_weight=reserve_weight, **options)
@@ -272,10 +276,10 @@ def _solve_with_plates(model, p, p_ddot, t, schedule, wrenches, md, torques_from
         sol.rigid_reactions[measured] = np.nan  # solved for flight codes: not this frame's
     _legs_from_contract(sol, measured)
     _measured_legs(model, sol, p_ddot, measured, schedule, wrenches, reserve_weight, options)
-    sol.extra["residual_pelvis"] = _on_pelvis(model, sol)[1]
+    _, sol.extra["residual_pelvis"], com_height = _on_pelvis(model, sol)
     sol.extra["kinematic_force"] = md.kinematic_force
     sol.extra["measured_feet"] = wrenches
-    return sol
+    return sol, com_height
 
 
 LEG_FIELDS = ("muscle_forces", "moment_arms", "joint_reactions")
@@ -317,20 +321,24 @@ def leg_values(sol, side: str, name: str, columns=slice(None)) -> np.ndarray:
     return values
 
 
-def _on_pelvis(model, sol, block: int = 50_000) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`~jumper.dynamics.measured.residual_on_pelvis` of ``sol``, ``block`` frames at a time.
+def _on_pelvis(model, sol) -> tuple[np.ndarray, np.ndarray, float]:
+    """Return the torques and residual with the residual on the pelvis, and the mean centre-of-mass height [m].
 
-    The configuration O (N, 14, 2) is recomputed per block (:meth:`InverseDynamicsSolution.configuration`), so
-    the temporaries are bounded (at 10^6 frames the whole O, theta and centres of mass were ~0.56 GB); the
-    formulas are per frame, so the torques (N, 13) [N m] and residual about the lumbar joint (N, 3) are the same.
+    One pass over ``q``: :func:`~jumper.dynamics.measured.residual_on_pelvis` a block of frames at a time. The
+    configuration O (N, 14, 2) and the centres of mass C are recomputed per block of
+    :data:`~jumper.analysis.quality.COM_BLOCK` frames (:meth:`InverseDynamicsSolution.segment_positions`), so the
+    temporaries are bounded (at 10^6 frames the whole O, theta and C were ~0.56 GB); the formulas are per frame,
+    so the torques (N, 13) [N m] and the residual about the lumbar joint (N, 3) are the same, and the height is
+    that of the quality report's own pass (:func:`~jumper.analysis.quality.com_height_sum`), bit for bit.
     """
     n = sol.n_frames
-    tau, residual = np.empty((n, sol.joint_torques.shape[1])), np.empty((n, 3))
-    for a in range(0, n, block):
-        rows = slice(a, min(a + block, n))
-        O, _ = sol.configuration(rows)
+    tau, residual, height = np.empty((n, sol.joint_torques.shape[1])), np.empty((n, 3)), 0.0
+    for a in range(0, n, COM_BLOCK):
+        rows = slice(a, min(a + COM_BLOCK, n))
+        O, _, C = sol.segment_positions(rows)
         tau[rows], residual[rows] = residual_on_pelvis(model, sol.joint_torques[rows], sol.residual[rows], O)
-    return tau, residual
+        height += com_height_sum(model, C)
+    return tau, residual, height / n if n else float("nan")
 
 
 def _new_legs(sol) -> None:
