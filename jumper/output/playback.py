@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import zipfile
 import zlib
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -73,39 +75,50 @@ def write_playback(model, sol, path, points: dict | None = None) -> Path:
         :func:`jumper.recordings.trial.load_points` and the synthesis give them.
     """
     n = sol.n_frames
-    O = np.empty((n, N_SEGMENTS, 2))
     theta = np.empty((n, N_SEGMENTS))
     com = np.empty((n, 2))
-    for a in range(0, n, CHUNK):  # C (N, 14, 2) only a chunk at a time: it is summed to the centre of mass
-        rows = slice(a, min(a + CHUNK, n))
-        O[rows], theta[rows], C = sol.segment_positions(rows)
-        com[rows] = (C * model.masses[:, None]).sum(1) / model.masses.sum()
-    del C
+    reaction = np.full((n, 3, 2), np.nan)
+    measured = sol.extra.get("measured_feet")
+    feet = np.empty((n, len(SIDES), 2)) if measured is not None else None
     time = sol.time if sol.time is not None else np.arange(n, dtype=float)
 
-    def reaction_points():
-        out = np.full((n, 3, 2), np.nan)
-        for side in SIDES:
-            rows = sol.support == Support.of_side(side)
-            for k, j in enumerate(LEG_JOINTS[side]):
-                out[rows, k] = O[rows, j + 1]
-        return out
+    def joint_positions():
+        """Yield O (chunk, 14, 2) [m] a chunk at a time from one pass over q.
 
+        Theta, the centre of mass, the reaction points and the feet's P are kept for the members written after
+        it; C never exists whole (it is summed).
+        """
+        for a in range(0, n, CHUNK):
+            rows = slice(a, min(a + CHUNK, n))
+            O, theta[rows], C = sol.segment_positions(rows)
+            com[rows] = (C * model.masses[:, None]).sum(1) / model.masses.sum()
+            support, here = sol.support[rows], reaction[rows]
+            for side in SIDES:
+                on = support == Support.of_side(side)
+                for k, j in enumerate(LEG_JOINTS[side]):
+                    here[on, k] = O[on, j + 1]
+            if feet is not None:
+                feet[rows] = np.stack([point_position(model, O, theta[rows], LEG_SEGMENTS[s][2], model.contact_xy[s])
+                                       for s in SIDES], axis=1)
+            yield O
+
+    # written in this order (the archive's member order); joint_positions fills the arrays of later members
     arrays = dict(format_version=lambda: np.int64(FORMAT_VERSION), time=lambda: np.asarray(time, dtype=float),
-                  joint_positions=lambda: O, theta=lambda: theta, ground_reaction=lambda: sol.ground_reaction,
-                  contact_point=lambda: sol.contact_point, joint_reactions=lambda: sol.joint_reactions,
-                  reaction_points=reaction_points, body_weight=lambda: np.float64(sol.body_weight),
+                  joint_positions=_Stream((n, N_SEGMENTS, 2), joint_positions), theta=lambda: theta,
+                  ground_reaction=lambda: sol.ground_reaction, contact_point=lambda: sol.contact_point,
+                  joint_reactions=lambda: sol.joint_reactions, reaction_points=lambda: reaction,
+                  body_weight=lambda: np.float64(sol.body_weight),
                   segment_lengths=lambda: np.linalg.norm(distal_points(model), axis=1),
                   synthetic=lambda: np.bool_(sol.synthetic), support=lambda: np.asarray(sol.support),
                   centre_of_mass=lambda: com)
     if points is not None:
-        stacked, names = _checked_points(points, n)
-        arrays["points"], arrays["point_names"] = (lambda: stacked), (lambda: names)
-    measured = sol.extra.get("measured_feet")
+        columns, names = _checked_points(points, n)
+        arrays["points"] = _Stream((n, len(columns), 2), lambda: (np.stack([c[a : a + CHUNK] for c in columns], axis=1)
+                                                                  for a in range(0, n, CHUNK)))
+        arrays["point_names"] = lambda: names
     if measured is not None:
         arrays["measured_forces"] = lambda: np.stack([np.asarray(measured[s], dtype=float) for s in SIDES], axis=1)
-        arrays["measured_points"] = lambda: np.stack(
-            [point_position(model, O, theta, LEG_SEGMENTS[s][2], model.contact_xy[s]) for s in SIDES], axis=1)
+        arrays["measured_points"] = lambda: feet
     try:
         with atomic_open(path, "wb") as fh:
             _write_npz(fh, arrays, compressed=n <= COMPRESS_MAX)
@@ -114,31 +127,46 @@ def write_playback(model, sol, path, points: dict | None = None) -> Path:
     return Path(path)
 
 
+@dataclass(frozen=True)
+class _Stream:
+    """A float64 array of ``shape`` written a block of rows at a time: ``chunks()`` yields its rows in order."""
+
+    shape: tuple
+    chunks: Callable[[], Iterable[np.ndarray]]
+
+
 def _write_npz(fh, arrays: dict, compressed: bool) -> None:
-    """Write ``arrays`` (name -> a function returning the array) as an .npz archive to the open binary file ``fh``.
+    """Write ``arrays`` (name -> a function returning the array, or a :class:`_Stream`) as .npz to the file ``fh``.
 
     The layout of :func:`numpy.savez` (one ``<name>.npy`` member per array, ZIP64 for large ones), each array
-    built only when it is written, so the long ones do not all exist at once; deflated when ``compressed``, else
-    stored.
+    built only when it is written, so the long ones do not all exist at once; a stream's member is the .npy
+    header of its shape (format 1.0, as :func:`numpy.lib.format.write_array` writes it) and then its rows'
+    bytes, so the array never exists whole. Deflated when ``compressed``, else stored.
     """
     method = zipfile.ZIP_DEFLATED if compressed else zipfile.ZIP_STORED
     with zipfile.ZipFile(fh, mode="w", compression=method, allowZip64=True) as archive:
         for name, build in arrays.items():
             with archive.open(f"{name}.npy", mode="w", force_zip64=True) as member:
-                np.lib.format.write_array(member, np.asanyarray(build()), allow_pickle=False)
+                if isinstance(build, _Stream):
+                    np.lib.format.write_array_header_1_0(member, {"descr": "<f8", "fortran_order": False,
+                                                                  "shape": tuple(build.shape)})
+                    for block in build.chunks():
+                        member.write(np.ascontiguousarray(block, dtype="<f8").tobytes())
+                else:
+                    np.lib.format.write_array(member, np.asanyarray(build()), allow_pickle=False)
 
 
-def _checked_points(points: dict, n_frames: int) -> tuple[np.ndarray, np.ndarray]:
-    """Return the base points stacked (N, P, 2) [m] and their names (P,); a wrong shape raises JumperError."""
+def _checked_points(points: dict, n_frames: int) -> tuple[list[np.ndarray], np.ndarray]:
+    """Return the base points as float arrays (N, 2) [m] and their names (P,); a wrong shape raises JumperError."""
     if not isinstance(points, dict) or not points:
         raise JumperError(f"points: expected a non-empty dict of name -> (N, 2) positions, got {type(points).__name__}")
-    stacked = []
+    columns = []
     for name, xy in points.items():
         xy = np.asarray(xy, dtype=float)
         if xy.shape != (n_frames, 2):
             raise JumperError(f"points: '{name}' has shape {xy.shape}, expected ({n_frames}, 2) (x, y per frame)")
-        stacked.append(xy)
-    return np.stack(stacked, axis=1), np.asarray([str(k) for k in points], dtype=str)
+        columns.append(xy)
+    return columns, np.asarray([str(k) for k in points], dtype=str)
 
 
 def playback_path(result) -> Path:
