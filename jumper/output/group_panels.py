@@ -136,7 +136,7 @@ def group_panels(groups: list[GroupCurves], path, title: str, synthetic: bool = 
     """Draw one subject's group curves: mean (line) +- SD across contacts (band) over stance.
 
     One column per support; rows of ground reaction, supporting-leg torques, vastus/soleus/gluteus forces and joint
-    reactions.
+    reactions, each row's legend in its first column (the columns draw the same lines in the same colours).
 
     Parameters
     ----------
@@ -173,7 +173,8 @@ def group_panels(groups: list[GroupCurves], path, title: str, synthetic: bool = 
                 line = a.plot(PERCENT, mean, label=label)[0]
                 a.fill_between(PERCENT, mean - sd, mean + sd, color=line.get_color(), alpha=0.2, lw=0)
             a.set_ylabel(unit)
-            a.legend(fontsize=7)
+            if column == 0:  # every column draws the row's lines in the same order and colours: one legend
+                a.legend(fontsize=7)
         ax[0, column].set_title(f"{g.support.label} support: {g.contacts} contacts, {g.trials} trial(s)")
         ax[-1, column].set_xlabel("stance [%]")
     label = "SYNTHETIC motion - " if synthetic else ""
