@@ -220,14 +220,17 @@ def _connect(scheduler, workers: int, stack: contextlib.ExitStack):
             from None
 
 
+def _priority(trial: Trial) -> int:
+    """Return a trial's Dask priority: its markers file's size [bytes] (higher runs first: the largest first)."""
+    return trial.markers.stat().st_size
+
+
 def _run(client, todo: list[Trial], models: dict, out: Path, code: str, done) -> None:
     """Run ``todo`` on the Dask ``client``, handing each :class:`TrialResult` to ``done`` as it arrives."""
     from dask.distributed import as_completed
 
-    # the largest recordings first (Dask runs higher priorities first): no long trial left alone at the end
-    futures = {client.submit(run_trial, t, models[t.name], out / t.out, code, pure=False,
-                             priority=t.markers.stat().st_size, key=f"jumper-trial-{t.name}-{os.urandom(4).hex()}"): t
-               for t in todo}
+    futures = {client.submit(run_trial, t, models[t.name], out / t.out, code, pure=False, priority=_priority(t),
+                             key=f"jumper-trial-{t.name}-{os.urandom(4).hex()}"): t for t in todo}
     for future in as_completed(futures, loop=client.loop):
         trial = futures[future]
         try:
@@ -342,6 +345,7 @@ def batch(manifest_path, out_dir, scheduler=None, workers=None, progress=None) -
         progress(len(results), total)
 
     drawing: dict = {}  # subject -> its figure on the cluster, submitted once all its trials are done
+    ahead = 1 + max((_priority(t) for t in todo), default=0)
     with contextlib.ExitStack() as stack:
         client = None
 
@@ -352,8 +356,8 @@ def batch(manifest_path, out_dir, scheduler=None, workers=None, progress=None) -
             subject = [t.name for t in manifest.trials if t.subject == result.subject]
             if client is not None and all(name in results for name in subject):
                 job = _figure_job(result.subject, [results[name] for name in subject], out)
-                if job[0]:
-                    drawing[result.subject] = client.submit(group_panels, *job, pure=False)
+                if job[0]:  # ahead of the trials still queued: it overlaps them instead of trailing the batch
+                    drawing[result.subject] = client.submit(group_panels, *job, pure=False, priority=ahead)
 
         if todo:  # the cluster starts only when there is work; it draws the group figures too
             client = _connect(scheduler, workers or min(os.cpu_count() or 1, len(todo)), stack)
