@@ -116,3 +116,22 @@ def test_csv_field_checks_name_the_line(tmp_path, rows, match):
     path.write_text(_HEADER + "".join(rows), encoding="utf-8")
     with pytest.raises(JumperError, match=match):
         read_markers_csv(path)
+
+
+def test_muscle_table_is_built_once_per_muscle_set():
+    """The per-leg index table is cached per (frozen) muscle set, side and wrapping, and never handed to another set."""
+    import dataclasses
+    from types import SimpleNamespace
+
+    import jumper
+    from jumper.dynamics.muscle_paths import _muscle_table
+
+    model = jumper.load_model()
+    first = _muscle_table(model, "right", "always")
+    assert _muscle_table(model, "right", "always") is first  # built once
+    assert _muscle_table(model, "left", "always") is not first  # per side
+    other = SimpleNamespace(muscles=dataclasses.replace(model.muscles))  # an equal set, another object
+    table = _muscle_table(other, "right", "always")
+    assert table is not first and all(np.array_equal(table[k], first[k]) for k in first)
+    with pytest.raises(ValueError, match="read-only"):
+        first["radius"][0] = 1.0  # shared by every call

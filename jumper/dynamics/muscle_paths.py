@@ -20,6 +20,7 @@ its two end segments towards each other with the muscle force F. From these end 
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -98,13 +99,38 @@ def _tangent(K, r, A, s, arriving: bool):
     return kx + r * np.cos(ang), ky + r * np.sin(ang), ang
 
 
+_TABLES: dict = {}
+"""(id of a muscle set, side, wrapping) -> (weak reference to the set, its table): :func:`_muscle_table` is built once
+per (immutable) muscle set, side and wrapping; an entry whose set is gone is replaced."""
+
+
 def _muscle_table(model, side: str, wrapping: str) -> dict:
-    """Per-muscle indices and numbers of the ``side`` leg as arrays: attachments (9,), wrapping muscles (k,)."""
+    """Per-muscle indices and numbers of the ``side`` leg as arrays: attachments (9,), wrapping muscles (k,).
+
+    Cached per muscle set (a frozen :class:`~jumper.model.muscle_set.MuscleSet`), side and wrapping; the arrays are
+    read-only.
+    """
+    key = (id(model.muscles), side, wrapping)
+    cached = _TABLES.get(key)
+    if cached is not None and cached[0]() is model.muscles:
+        return cached[1]
+    table = _build_table(model, side, wrapping)
+    for arr in table.values():
+        arr.setflags(write=False)
+    _TABLES[key] = (weakref.ref(model.muscles), table)
+    return table
+
+
+def _build_table(model, side: str, wrapping: str) -> dict:
+    """Build the arrays of :func:`_muscle_table`, with ``used``: the segments carrying a point or a circle."""
     muscles = model.muscles.muscles
     hip, knee, ankle = LEG_JOINTS[side]
     joint_child = {"hip": hip + 1, "knee": knee + 1, "ankle": ankle + 1}
     wraps = [m for m, mus in enumerate(muscles) if mus.wrap is not None and wrapping != "none"]
+    used = {mus.origin.segment(side) for mus in muscles} | {mus.insertion.segment(side) for mus in muscles}
+    used |= {muscles[m].wrap.segment(side) for m in wraps}
     return {
+        "used": np.array(sorted(used), dtype=int),
         "origin": np.array([mus.origin.segment(side) for mus in muscles]),
         "insertion": np.array([mus.insertion.segment(side) for mus in muscles]),
         "origin_xy": np.array([mus.origin.xy for mus in muscles], dtype=float),
@@ -157,7 +183,9 @@ def leg_muscle_geometry(model, O, theta, side: str, wrapping: str = "always") ->
     tab = _muscle_table(model, side, wrapping)
     so, si = tab["origin"], tab["insertion"]
     Ox, Oy = np.ascontiguousarray(O[..., 0]), np.ascontiguousarray(O[..., 1])
-    cos, sin = np.cos(theta), np.sin(theta)
+    used = tab["used"]  # cos, sin of the segments that carry points only
+    cos, sin = np.zeros(theta.shape), np.zeros(theta.shape)
+    cos[:, used], sin[:, used] = np.cos(theta[:, used]), np.sin(theta[:, used])
 
     def fixed(seg, xy, base=None):
         """World x, y (N, len(seg)) of points xy (len(seg), 2) fixed in segments ``seg`` (at ``base``'s joints)."""

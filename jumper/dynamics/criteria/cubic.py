@@ -41,7 +41,12 @@ def solve(problem: StaticOptimizationProblem) -> StaticOptimizationResult:
 
 
 def _box_minimizer(w, lo, hi):
-    return np.minimum(np.maximum(np.sqrt(np.maximum(w, 0.0) / 3.0), lo), hi)  # np.clip's value, less overhead
+    """clip(sqrt(max(w, 0) / 3), lo, hi) in one buffer (np.clip's value, less overhead)."""
+    s = np.maximum(w, 0.0)
+    s /= 3.0
+    np.sqrt(s, out=s)
+    np.maximum(s, lo, out=s)
+    return np.minimum(s, hi, out=s)
 
 
 # The batched products below are einsums over explicit index pairs: numpy's stacked matmul and linalg.det on
@@ -79,23 +84,31 @@ def _dual_value(mu, H, b, lo, hi, c_res):
     return g, s
 
 
-def _dual_terms(mu, H, b, lo, hi, c_res):
+def _dual_terms(mu, H, b, lo, hi, c_res, w=None):
     """Dual value g (N,), box minimizer sigma (N, m) and the terms the solver reuses: w = H^T mu (N, m), mu^T b (N,).
 
     ``g(mu) = sum(sigma^3 - w sigma) + mu^T b (- |mu|^2 / (4 c) with reserves)``; every row is computed on its own
-    (no arithmetic mixes frames), so a frame gets the same bits in any batch.
+    (no arithmetic mixes frames), so a frame gets the same bits in any batch. Leading axes may be stacked
+    (mu (..., N, k), b broadcasting to it) when ``w`` (..., N, m) is given.
     """
-    w = _rmatvec(H, mu)
+    if w is None:
+        w = _rmatvec(H, mu)
     s = _box_minimizer(w, lo, hi)
-    mb = (mu * b).sum(axis=1)
-    g = (s**3 - w * s).sum(axis=1) + mb
+    mb = (mu * b).sum(axis=-1)
+    cube = s * s
+    cube *= s
+    cube -= w * s
+    g = cube.sum(axis=-1) + mb
     if c_res is not None:
-        g -= (mu**2).sum(axis=1) / (4 * c_res)
+        g -= (mu**2).sum(axis=-1) / (4 * c_res)
     return g, s, w, mb
 
 
+STACK_BELOW = 64
+"""Frames below which :func:`_backtrack` stacks H for one einsum (the call overhead dominates) instead of one per halving
+(the copy dominates); both give the same bits."""
 BACKTRACK_ROWS = 1 << 16
-"""Rows evaluated at once by :func:`_backtrack`: halvings x frames, so the stacked copies of H stay < ~15 MB."""
+"""Rows evaluated at once by :func:`_backtrack`: halvings x frames, so its (rows, m) work arrays stay < ~5 MB each."""
 
 
 def _backtrack(mu, step, g, H, b, lo, hi, c_res, halvings=40):
@@ -122,10 +135,16 @@ def _backtrack_terms(mu, step, g, H, b, lo, hi, c_res, halvings=40, block=8):
     while rows.size and done < halvings:
         size = max(1, min(block, halvings - done, BACKTRACK_ROWS // rows.size))
         t = np.ldexp(1.0, -np.arange(done + 1, done + size + 1))  # 1/2, 1/4, ... exactly
-        mu_try = (mu[rows][None] + t[:, None, None] * step[rows][None]).reshape(-1, k)
-        stacked = [np.broadcast_to(x, (size, *x.shape)).reshape(-1, *x.shape[1:]) for x in (H[rows], b[rows])]
-        terms = [x.reshape(size, rows.size, *x.shape[1:]) for x in (mu_try, *_dual_terms(mu_try, *stacked, lo, hi,
-                                                                                            c_res))]
+        mu_try = mu[rows][None] + t[:, None, None] * step[rows][None]  # (size, frames, k)
+        H_rows = H[rows]
+        if rows.size < STACK_BELOW:  # few frames: one einsum on H stacked once per halving
+            stacked = np.broadcast_to(H_rows, (size, *H_rows.shape)).reshape(-1, k, H.shape[2])
+            w = _rmatvec(stacked, mu_try.reshape(-1, k)).reshape(size, rows.size, H.shape[2])
+        else:  # many: one einsum per halving, without copying H
+            w = np.empty((size, rows.size, H.shape[2]))
+            for h in range(size):
+                np.einsum("nk,nkm->nm", mu_try[h], H_rows, out=w[h])
+        terms = [mu_try, *_dual_terms(mu_try, None, b[rows], lo, hi, c_res, w=w)]
         passed = ~(terms[1] < floor[rows])
         found = passed.any(axis=0)
         pick = np.where(found, np.argmax(passed, axis=0), size - 1)
@@ -136,9 +155,18 @@ def _backtrack_terms(mu, step, g, H, b, lo, hi, c_res, halvings=40, block=8):
     return tuple(out)
 
 
+def _pairs(k: int) -> tuple[list, list, list]:
+    """Rows i, j of the k (k + 1) / 2 pairs i <= j in row-major order, and the positions of the diagonal ones."""
+    i, j = (list(map(int, x)) for x in np.triu_indices(k))
+    return i, j, [p for p, (a, b) in enumerate(zip(i, j, strict=True)) if a == b]
+
+
+_PAIRS3 = _pairs(3)
+
+
 def _pair_products(H):
     """H_i * H_j (N, p, m) for the p = k (k + 1) / 2 pairs i <= j of rows of H (N, k, m), row-major order."""
-    i, j = np.triu_indices(H.shape[1])
+    i, j, _ = _PAIRS3 if H.shape[1] == 3 else _pairs(H.shape[1])
     return H[:, i] * H[:, j]
 
 
@@ -147,32 +175,38 @@ def _curvature(P, w):
     return np.einsum("npm,nm->np", P, w)
 
 
+# Cramer's rule on the pairs h = (a, b, c, d, e, f) of [[a, b, c], [b, d, e], [c, e, f]], all six cofactors at once:
+# cofactor q = h[_LEFT[q]] h[_RIGHT[q]] - h[_LEFT2[q]] h[_RIGHT2[q]] (c00 = d f - e e, c01 = c e - b f, c02 = b e - c d,
+# c11 = a f - c c, c12 = b c - a e, c22 = a d - b b); _ADJ lays them out as the symmetric adjugate, row by row
+_LEFT, _RIGHT, _LEFT2, _RIGHT2 = [3, 2, 1, 0, 1, 0], [5, 4, 4, 5, 2, 3], [4, 1, 2, 2, 0, 1], [4, 5, 3, 2, 4, 1]
+_ADJ = [0, 1, 2, 1, 3, 4, 2, 4, 5]
+
+
 def _factor(h, k):
     """Return what solving needs and the determinants (N,) of the symmetric matrices whose pairs i <= j are h (N, p).
 
-    k = 3: the cofactors (Cramer's rule, faster than LAPACK for tiny systems; the determinant is :func:`_det`'s
-    arithmetic); else the full matrices for LAPACK.
+    k = 3: the adjugate (N, 3, 3) by cofactors (Cramer's rule, faster than LAPACK for tiny systems; the determinant
+    a c00 + b c01 + c c02 is :func:`_det`'s arithmetic); else the full matrices for LAPACK.
     """
     if k != 3:
         full = np.empty((len(h), k, k))
         i, j = np.triu_indices(k)
         full[:, i, j] = full[:, j, i] = h
         return full, np.linalg.det(full)
-    a, b_, c, d, e, f = h.T
-    cof = (d * f - e * e, c * e - b_ * f, b_ * e - c * d, a * f - c * c, b_ * c - a * e, a * d - b_ * b_)
-    return cof, a * cof[0] + b_ * cof[1] + c * cof[2]
+    cof = h[:, _LEFT] * h[:, _RIGHT]
+    cof -= h[:, _LEFT2] * h[:, _RIGHT2]
+    det = (h[:, :3] * cof[:, :3]).sum(axis=1)  # summed in order: (a c00 + b c01) + c c02
+    return cof[:, _ADJ].reshape(-1, 3, 3), det
 
 
 def _solve_factored(factors, det, r):
-    """Solve A x = r (N, k) for the matrices of :func:`_factor` (``factors``, ``det``); returns x (N, k)."""
-    if not isinstance(factors, tuple):
+    """Solve A x = r (N, k) for the matrices of :func:`_factor` (``factors``, ``det``); returns x (N, k).
+
+    k = 3: x_i = (sum_j adj_ij r_j) / det, the sum in order j = 0, 1, 2.
+    """
+    if r.shape[1] != 3:
         return np.linalg.solve(factors, r[..., None])[..., 0]
-    c00, c01, c02, c11, c12, c22 = factors
-    r0, r1, r2 = r[:, 0], r[:, 1], r[:, 2]
-    x = np.empty((len(det), 3))
-    x[:, 0] = c00 * r0 + c01 * r1 + c02 * r2
-    x[:, 1] = c01 * r0 + c11 * r1 + c12 * r2
-    x[:, 2] = c02 * r0 + c12 * r1 + c22 * r2
+    x = (factors * r[:, None, :]).sum(axis=2)
     x /= det[:, None]
     return x
 
@@ -258,7 +292,7 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
     n, k, m = H.shape
     c = reserve_weight
     P = _pair_products(H)  # the curvature H diag(w) H^T is then one product per iteration
-    diagonal = [p for p, (i, j) in enumerate(zip(*np.triu_indices(k), strict=True)) if i == j]
+    diagonal = (_PAIRS3 if k == 3 else _pairs(k))[2]
     # start: least-norm stresses lifted into the box, then the multipliers that make them stationary
     factors, det = _factor(P.sum(axis=2), k)
     s0 = np.clip(_rmatvec(H, _solve_factored(factors, det, b)), lo, hi)
@@ -276,6 +310,7 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
     # frame's stresses, multipliers and iteration count are written out when it leaves
     active = [idx, H, P, s, mu, b, g, w, mb, scale]
     alive = np.ones(n, dtype=bool)  # rows of the active arrays still iterating; the others stay put until compacted
+    every = True  # whether all active rows are alive
     for it in range(max_iter):
         idx, Ha, Pa, sa, mua, ba, ga, wa, mba, sc = active
         grad = ba - _matvec(Ha, sa)
@@ -293,11 +328,11 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
             s[idx[gone]], mu[idx[gone]], iterations[idx[gone]] = sa[gone], mua[gone], it
             if not keep.any():
                 break
-            alive = keep
+            alive, every = keep, False
             if keep.sum() < COMPACT * len(keep):  # gather the rows still iterating once enough have left
                 active = [x[keep] for x in active]
                 idx, Ha, Pa, sa, mua, ba, ga, wa, mba, sc = active
-                grad, alive = grad[keep], alive[keep]
+                grad, alive, every = grad[keep], alive[keep], True
         free = (sa > lo) & (sa < hi)
         # semismooth Newton: at a bound the box minimizer is flat (derivative 0); where the free stresses do not
         # span the three torques, a small positive curvature on the bounded ones keeps the 3 x 3 system definite,
@@ -313,7 +348,8 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
             hess[weak] += _curvature(Pa[weak], np.where(free[weak], 0.0, BOUND_CURVATURE * inv[weak]))
             factors, det = _factor(hess, k)
         step = _solve_factored(factors, det, grad)
-        step[~alive] = 0.0  # rows that have left keep their point (and pass the test below: no backtracking)
+        if not every:
+            step[~alive] = 0.0  # rows that have left keep their point (and pass the test below: no backtracking)
         # backtracking on the concave dual: accept the largest t in 1, 1/2, ... that does not decrease it
         mu_new = mua + step
         new = list(_dual_terms(mu_new, Ha, ba, lo, hi, c))
