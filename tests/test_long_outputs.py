@@ -222,6 +222,23 @@ def test_leg_values_built_on_demand(recording, side, rows, source, name):
     assert np.array_equal(leg_values(sol, side, name, 2)[where], got[:, 2], equal_nan=True)  # one column alone
 
 
+@pytest.mark.parametrize("side, expected", [
+    ("right", "contract"),  # the supporting leg in every frame: a view of the contract
+    ("left", "nan"),  # a leg that never carries the body: NaN without a per-frame copy
+])
+def test_leg_values_without_a_second_leg_are_read_only_views(recording, side, expected):
+    from jumper.analysis.recording import leg_values
+
+    sol = recording.solution.take(slice(20, 80))  # no double-support frame in these
+    sol.extra.pop("other_leg")
+    got = leg_values(sol, side, "moment_arms")
+    assert not got.flags.writeable
+    if expected == "contract":
+        assert np.shares_memory(got, sol.moment_arms) and np.array_equal(got, sol.moment_arms)
+    else:
+        assert got.shape == sol.moment_arms.shape and np.isnan(got).all() and got.strides == (0, 0, 0)
+
+
 @pytest.mark.parametrize("side, name, message", [
     ("middle", "muscle_forces", "leg_values: side one of"),  # not a side
     ("right", "muscle_stresses", "'muscle_stresses'"),  # not a per-leg array
@@ -300,3 +317,36 @@ def test_both_tables_refuse_before_writing_either(recording, tmp_path):
     with pytest.raises(jumper.JumperError, match="frame 4: column 'time' is not finite"):
         tables.write_results_tables(sol, tmp_path / "results.csv", tmp_path / "results.sto")
     assert not any(tmp_path.iterdir())  # neither file, nor a partial one
+
+
+def test_second_process_writes_the_same_files(recording, tmp_path, monkeypatch):
+    from dataclasses import replace
+
+    from jumper.output import recording as out
+
+    monkeypatch.setattr(out, "PARALLEL_FRAMES", 100)  # the 300-frame record counts as long
+    serial, parallel = tmp_path / "serial", tmp_path / "parallel"
+    out.write_recording(recording, serial)  # one worker asked: one process
+    assert not out.two_processes(recording)
+    two = replace(recording, workers=2)
+    assert out.two_processes(two)
+    out.write_recording(two, parallel)
+    for name in out.RESULT_FILES:  # summaries included: nothing in them depends on who wrote the files
+        assert (serial / name).read_bytes() == (parallel / name).read_bytes(), name
+
+
+def test_second_process_failure_is_raised_and_nothing_replaced(recording, tmp_path, monkeypatch):
+    from dataclasses import replace
+
+    from jumper.output import recording as out
+
+    def broken(*args, **kwargs):
+        raise jumper.JumperError("disk full (simulated)")
+
+    monkeypatch.setattr(out, "PARALLEL_FRAMES", 100)
+    monkeypatch.setattr(out, "write_playback", broken)  # inherited by the forked writer
+    folder = tmp_path / "result"
+    with pytest.raises(jumper.JumperError, match=r"result: writing coordinates.mot, playback.npz and panels.png "
+                                                 r"\(second process\) failed: JumperError: disk full \(simulated\)"):
+        out.write_recording(replace(recording, workers=2), folder)
+    assert list(tmp_path.iterdir()) == []  # no result, no staging folder left

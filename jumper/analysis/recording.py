@@ -88,6 +88,9 @@ class RecordingAnalysis:
     cross_validated : dict or None
         With flight calibration: each flight's residual predicted by a fit that left it out
         (:class:`jumper.analysis.defaults.PreparedModel`).
+    workers : int
+        The workers the analysis was asked for (``workers`` of :func:`analyze_recording`); with more than one,
+        :func:`jumper.output.recording.write_recording` may write a long record's files in two processes.
     """
 
     solution: InverseDynamicsSolution
@@ -101,6 +104,7 @@ class RecordingAnalysis:
     points: dict | None = None
     defaults: list = field(default_factory=list)
     cross_validated: dict | None = None
+    workers: int = 1
 
     def summary_lines(self) -> list[str]:
         """Return the plain-text summary of the run (summary.txt), one line per fact."""
@@ -198,7 +202,7 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
                                  flight=(schedule == Support.FLIGHT) & inner, raw_p_worst=raw_worst[0], notes=notes,
                                  com_height=com_height)
         return RecordingAnalysis(sol, markers_path, schedule, source, estimated, synthetic, torques_from, quality,
-                                 points)
+                                 points, workers=options.get("workers", 1))
     t_f, raw_plates = read_forces(forces_path, axes)
     check_force_times(forces_path, t_f, t)
     plates = resample(raw_plates, t_f, t)
@@ -232,7 +236,8 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
                              flight=span & ~loaded & inner, plates_force=total, kinematic_force=md.kinematic_force,
                              com_velocity=np.gradient(com_y, t), raw_p_worst=p[worst], plates_match=match,
                              notes=notes, com_height=com_height)
-    return RecordingAnalysis(sol, markers_path, schedule, "plates", estimated, synthetic, torques_from, quality, points)
+    return RecordingAnalysis(sol, markers_path, schedule, "plates", estimated, synthetic, torques_from, quality, points,
+                             workers=options.get("workers", 1))
 
 
 def _unmeasured_support(t, loaded, kinematic_force_y, weight) -> list[str]:
@@ -291,8 +296,9 @@ def leg_values(sol, side: str, name: str, columns=slice(None)) -> np.ndarray:
 
     Rows whose ``extra["muscle_leg"]`` is ``side`` take the contract's values (the supporting leg, or the more
     loaded one in double support); double-support rows where the other leg holds the contract take
-    ``extra["other_leg"]``; every other row is NaN (that leg's status is ``extra["muscle_status_<side>"]``). A
-    copy, bit for bit the values the static optimization gave.
+    ``extra["other_leg"]``; every other row is NaN (that leg's status is ``extra["muscle_status_<side>"]``). Bit
+    for bit the values the static optimization gave, read-only: where the leg holds the contract in every frame,
+    a view of the contract's columns; where it holds nothing, a broadcast NaN (no memory per frame).
 
     Parameters
     ----------
@@ -311,13 +317,18 @@ def leg_values(sol, side: str, name: str, columns=slice(None)) -> np.ndarray:
                           f"(extra['muscle_leg']), got {side!r} and {name!r}")
     leg = sol.extra["muscle_leg"]
     contract = getattr(sol, name)[:, columns]
-    values = np.full(contract.shape, np.nan)
     mine = leg == Support.of_side(side)
-    values[mine] = contract[mine]
     other = sol.extra.get("other_leg")
-    if other is not None:
-        theirs = (sol.support == Support.DOUBLE) & (leg == Support.of_side(SIDES[1 - SIDES.index(side)]))
-        values[theirs] = other[name][:, columns][theirs]
+    theirs = np.zeros(len(leg), dtype=bool) if other is None else (
+        (sol.support == Support.DOUBLE) & (leg == Support.of_side(SIDES[1 - SIDES.index(side)])))
+    if mine.all() or not (mine.any() or theirs.any()):  # the whole contract, or nothing: no copy
+        values = contract.view() if mine.all() else np.broadcast_to(np.float64(np.nan), contract.shape)
+    else:
+        values = np.full(contract.shape, np.nan)
+        values[mine] = contract[mine]
+        if other is not None:
+            values[theirs] = other[name][:, columns][theirs]
+    values.flags.writeable = False
     return values
 
 

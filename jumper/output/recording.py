@@ -15,7 +15,9 @@ refuses a folder that holds anything but a jumper result, or an input of the run
 from __future__ import annotations
 
 import json
+import multiprocessing
 import shutil
+import threading
 from pathlib import Path
 
 from jumper.analysis.recording import RecordingAnalysis
@@ -146,10 +148,81 @@ def write_recording(analysis: RecordingAnalysis, out_dir) -> Path:
         for name in carried:
             if name and Path(name).is_file() and out.is_dir() and Path(name).resolve().parent == out.resolve():
                 shutil.copy2(name, stage / Path(name).name)
-        write_results_tables(sol, stage / "results.csv", stage / "results.sto")
-        write_coordinates_mot(sol, stage / "coordinates.mot")
-        write_playback(sol.model, sol, stage / PLAYBACK, points=analysis.points)
-        phase_panels(sol, stage / "panels.png", analysis.input_path.name, synthetic=analysis.synthetic)
+        if two_processes(analysis):
+            _with_second_process(analysis, stage, out)
+        else:
+            write_results_tables(sol, stage / "results.csv", stage / "results.sto")
+            _other_files(analysis, stage)
         write_text(stage / "summary.json", summary_json(analysis))
         write_text(stage / "summary.txt", summary_text(analysis))
     return out
+
+
+PARALLEL_FRAMES = 100_000
+"""Records of more frames, analysed with more than one worker, have their files written by two processes."""
+
+
+def two_processes(analysis: RecordingAnalysis) -> bool:
+    """Whether :func:`write_recording` writes ``analysis``'s files in two processes.
+
+    Only when asked (the analysis ran with ``workers`` > 1, as ``jumper analyze`` does by default), for records
+    of more than :data:`PARALLEL_FRAMES` frames (10^6 frames: the tables ~18 s CPU, the other files ~13 s; a
+    short record's files take less than starting a process), with ``fork`` available and no other thread
+    running (a process forked beside other threads may inherit a lock one of them holds).
+
+    Parameters
+    ----------
+    analysis : RecordingAnalysis
+        From :func:`jumper.analysis.recording.analyze_recording`.
+    """
+    return (analysis.workers > 1 and analysis.solution.n_frames > PARALLEL_FRAMES and threading.active_count() == 1
+            and "fork" in multiprocessing.get_all_start_methods())
+
+
+def _other_files(analysis: RecordingAnalysis, stage: Path) -> None:
+    """coordinates.mot, playback.npz and panels.png of ``analysis`` into ``stage``."""
+    sol = analysis.solution
+    write_coordinates_mot(sol, stage / "coordinates.mot")
+    write_playback(sol.model, sol, stage / PLAYBACK, points=analysis.points)
+    phase_panels(sol, stage / "panels.png", analysis.input_path.name, synthetic=analysis.synthetic)
+
+
+def _child(send, analysis: RecordingAnalysis, stage: Path) -> None:
+    """Run :func:`_other_files` (in the second process), then send None (done) or the error's text."""
+    try:
+        _other_files(analysis, stage)
+        send.send(None)
+    except BaseException as exc:  # every failure goes back to the parent, which raises it
+        send.send(f"{type(exc).__name__}: {exc}")
+    finally:
+        send.close()
+
+
+def _with_second_process(analysis: RecordingAnalysis, stage: Path, out: Path) -> None:
+    """results.csv and .sto here while a forked process writes the other files (it shares the solution's memory).
+
+    A failure of either raises :class:`JumperError` (the child's names its error); the child never outlives the
+    call: on an error or an interruption here it is terminated.
+    """
+    sol = analysis.solution
+    context = multiprocessing.get_context("fork")
+    receive, send = context.Pipe(duplex=False)
+    child = context.Process(target=_child, args=(send, analysis, stage), daemon=True)
+    child.start()
+    send.close()
+    try:
+        write_results_tables(sol, stage / "results.csv", stage / "results.sto")
+        try:
+            message = receive.recv()
+        except EOFError:
+            message = f"ended without finishing (exit code {child.exitcode})"
+        child.join()
+    finally:
+        if child.is_alive():
+            child.terminate()
+            child.join()
+        receive.close()
+    if message is not None:
+        raise JumperError(f"{out}: writing coordinates.mot, playback.npz and panels.png (second process) "
+                          f"failed: {message}")
+
