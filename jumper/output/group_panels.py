@@ -4,7 +4,8 @@ Each trial's normalised contacts go to ``contacts.csv``, the batch's statistics 
 subject's mean +- SD across contacts over 0-100 % of stance to a figure.
 
 The numbers are :mod:`jumper.analysis.group_curves`; figures are :class:`matplotlib.figure.Figure` objects (no
-pyplot, no backend change) saved atomically, like :mod:`jumper.output.panels`.
+pyplot, no backend change), kept per thread and layout for the next figure (:func:`jumper.output.panels.kept_figure`)
+and saved atomically, like :mod:`jumper.output.panels`.
 """
 
 from __future__ import annotations
@@ -13,12 +14,11 @@ import csv
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from jumper.analysis.group_curves import NAMES, PERCENT, VARIABLES, Contact, GroupCurves
 from jumper.errors import JumperError
 from jumper.model.vocabulary import Support
-from jumper.output.panels import ANATOMICAL, save_figure
+from jumper.output.panels import ANATOMICAL, kept_figure, save_figure
 from jumper.recordings.writers import atomic_open, write_rows
 
 CONTACT_COLUMNS = ("contact", "support", "first_frame", "last_frame", "start_time", "end_time", "percent", *NAMES)
@@ -156,8 +156,7 @@ def group_panels(groups: list[GroupCurves], path, title: str, synthetic: bool = 
     """
     index = {name: k for k, name in enumerate(NAMES)}
     columns = max(len(groups), 1)
-    fig = Figure(figsize=(WIDTH * columns, HEIGHT))
-    ax = fig.subplots(4, columns, sharex=True, squeeze=False)
+    fig, ax = kept_figure((WIDTH * columns, HEIGHT), 4, columns)
     rows = [([("ground_reaction_y", "R_y", 1.0), ("ground_reaction_x", "R_x", 1.0)], "ground reaction [N]"),
             ([(f"{j}_torque", name, sign) for j, (name, sign) in zip(("hip", "knee", "ankle"), ANATOMICAL,
                                                                       strict=True)], "torque [N m]"),

@@ -3,9 +3,9 @@
 The figure is built on :class:`matplotlib.figure.Figure` directly: no pyplot, no backend selection, so a call
 leaves the caller's backend and pyplot's figure list as they were (``savefig`` renders with the Agg canvas).
 
-One figure and its four axes are kept per thread and emptied for the next call (:func:`_panels_figure`): a new
-figure's axes and tick marks cost ~40 % of drawing the panels (0.18 -> 0.12 s CPU per figure), and an emptied
-figure draws the same PNG, byte for byte, as a new one (tests/test_panels.py).
+One figure per layout is kept per thread and emptied for the next call (:func:`kept_figure`, also used by the group
+figures): a new figure's axes and tick marks cost ~40 % of drawing the panels (0.18 -> 0.12 s CPU per figure), and
+an emptied figure draws the same PNG, byte for byte, as a new one (tests/test_panels.py).
 """
 
 from __future__ import annotations
@@ -93,30 +93,47 @@ def _shade(a, spans: np.ndarray, **style) -> None:
 
 
 _KEPT = threading.local()
-"""This thread's panels figure (``.figure``, ``.axes``), made at its first call of :func:`phase_panels`."""
+"""This thread's kept figures: ``.figures`` maps a layout (size, rows, columns) to its (figure, axes)."""
 
 
-def _panels_figure() -> tuple[Figure, np.ndarray]:
-    """Return this thread's 2 x 2 panels figure and axes (11 x 7 in, shared time axis), emptied of a previous call.
+def kept_figure(size: tuple[float, float], rows: int, columns: int) -> tuple[Figure, np.ndarray]:
+    """Return this thread's figure of ``size`` [in] with ``rows`` x ``columns`` axes sharing x, emptied for drawing.
 
-    Emptied: every line, collection and legend removed, the data limits recomputed from nothing (``relim``), the
-    view limits those of a new axes (0 to 1, autoscaled by what is drawn next) and the colour cycle restarted, so
-    what is drawn next lays out, autoscales and colours as on a new figure; the axes, their tick objects and labels
-    are kept.
+    Made at the first call for its layout, kept for the next ones. Emptied: every line, collection and legend
+    removed, the data limits recomputed from nothing (``relim``), the view limits those of a new axes (0 to 1,
+    autoscaled by what is drawn next) and the colour cycle restarted, so what is drawn next lays out, autoscales and
+    colours as on a new figure; the titles emptied; the axes and their tick objects are kept (a new figure's axes and
+    ticks cost ~40 % of drawing it). Axis labels and margins are the caller's to set on every call.
+
+    Parameters
+    ----------
+    size : tuple of float
+        (width, height) [in].
+    rows, columns : int
+        The grid of axes.
+
+    Returns
+    -------
+    tuple
+        The :class:`~matplotlib.figure.Figure` and its axes, an ndarray of shape (rows, columns).
     """
-    if getattr(_KEPT, "figure", None) is None:
-        _KEPT.figure = Figure(figsize=(11, 7))
-        _KEPT.axes = _KEPT.figure.subplots(2, 2, sharex=True)
-    for a in _KEPT.axes.ravel():
+    figures = _KEPT.__dict__.setdefault("figures", {})
+    key = (tuple(size), rows, columns)
+    if key not in figures:
+        fig = Figure(figsize=size)
+        figures[key] = (fig, fig.subplots(rows, columns, sharex=True, squeeze=False))
+    fig, axes = figures[key]
+    for a in axes.ravel():
         for artist in [*a.lines, *a.collections]:
             artist.remove()
         if a.get_legend() is not None:
             a.get_legend().remove()
+        a.set_title("")
         a.relim()
         a.set_xlim(0.0, 1.0, auto=None)  # a new axes' limits, kept by a panel left empty (a model without muscles)
         a.set_ylim(0.0, 1.0, auto=None)
         a.set_prop_cycle(None)
-    return _KEPT.figure, _KEPT.axes
+    return fig, axes
 
 
 SUBPHASE_COLOURS = {1: ("heel", "#f4d6a0"), 2: ("flat", "#cfe3c2"), 3: ("ball", "#c7d7ef")}
@@ -155,7 +172,7 @@ def phase_panels(sol, path, title: str, truth=None, synthetic: bool = False, sub
     """
     t = np.asarray(sol.time, dtype=float)
     G = sol.body_weight
-    fig, ax = _panels_figure()
+    fig, ax = kept_figure((11, 7), 2, 2)
 
     def line(a, y, *style, **kw):
         td, yd = envelope(t, y)
