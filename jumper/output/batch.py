@@ -14,6 +14,11 @@ its stamp matches; it is written atomically after every output, so an interrupte
 
 Dask (the optional extra ``cluster``) is imported inside :func:`batch` so that every module, the command line
 included, imports without it.
+
+Cost (scripts/bench_batch.py): the LocalCluster's workers are forked from this process on Linux
+(:data:`START_METHOD`), so they start with its imports instead of importing the stack again; the largest trials run
+first; a subject's group figure is drawn on the cluster as soon as its trials are done, ahead of the trials still
+queued; each worker reuses its figures between trials (:func:`jumper.output.panels.kept_figure`).
 """
 
 from __future__ import annotations
