@@ -135,3 +135,14 @@ def test_muscle_table_is_built_once_per_muscle_set():
     assert table is not first and all(np.array_equal(table[k], first[k]) for k in first)
     with pytest.raises(ValueError, match="read-only"):
         first["radius"][0] = 1.0  # shared by every call
+
+
+@pytest.mark.parametrize("shape", [
+    (200, 3),  # per frame over the three torques
+    (8, 30, 3),  # stacked halvings x frames
+    (50, 9),  # another length: numpy's own reduction
+])
+def test_written_out_reductions_are_numpys(shape):
+    x = np.random.default_rng(9).normal(size=shape) * 10.0 ** np.random.default_rng(10).uniform(-8, 8, shape)
+    assert np.array_equal(cubic._max_last(x), x.max(axis=-1))  # a maximum is exact in any order
+    assert np.array_equal(cubic._sum_last(x), x.sum(axis=-1))  # fewer than 8 terms: numpy adds them in order

@@ -263,22 +263,22 @@ def _moment_arms(model, side: str, Ox, Oy, tab: dict, origin: tuple, supports: l
 
     Each end (x, y, ux, uy) as (N, 9) arrays (origins, insertions) or (N, k) (the wrapping muscles' two support
     ends); a muscle's arm is the sum of its ends' moments in path order (origin, supports, insertion), the ends on
-    the near side of the joint left out.
+    the near side of the joint left out. The three joints side by side: (N, 3, k) per kind of end.
     """
     w = tab["wraps"]
-    arms = np.empty((Ox.shape[0], 3, len(tab["origin"])))
-    for k, j in enumerate(LEG_JOINTS[side]):
-        c = j + 1
-        cx, cy, beyond = Ox[:, c, None], Oy[:, c, None], model.subtree[c]
-        total = _end_moment(origin, cx, cy, beyond[tab["origin"]] != 0)
-        for end in supports:
-            total[:, w] += _end_moment(end, cx, cy, beyond[tab["carrier"]] != 0)
-        total += _end_moment(insertion, cx, cy, beyond[tab["insertion"]] != 0)
-        arms[:, k] = total
+    children = [j + 1 for j in LEG_JOINTS[side]]
+    cx, cy, beyond = Ox[:, children, None], Oy[:, children, None], model.subtree[children] != 0  # (N, 3, 1), (3, 14)
+    arms = _end_moment(origin, cx, cy, beyond[:, tab["origin"]])
+    for end in supports:
+        arms[:, :, w] += _end_moment(end, cx, cy, beyond[:, tab["carrier"]])
+    arms += _end_moment(insertion, cx, cy, beyond[:, tab["insertion"]])
     return arms
 
 
 def _end_moment(end: tuple, cx, cy, counted) -> np.ndarray:
-    """Moment (N, k) about (cx, cy) of unit pulls (ux, uy) at (x, y), ``end = (x, y, ux, uy)``; 0 where not counted."""
-    x, y, vx, vy = end
+    """Moments (N, 3, k) about joints (cx, cy) (N, 3, 1) of unit pulls at points, 0 where not ``counted`` (3, k).
+
+    ``end = (x, y, ux, uy)``, each (N, k): the points [m] and the unit directions of the pulls.
+    """
+    x, y, vx, vy = (v[:, None, :] for v in end)
     return np.where(counted, (x - cx) * vy - (y - cy) * vx, 0.0)

@@ -48,7 +48,8 @@ def uneven_step(t) -> int | None:
         Increasing sample times [s], N >= 2.
     """
     step = np.diff(np.asarray(t, dtype=float))
-    uneven = np.abs(step - step.mean()) > max(1e-6 * step.mean(), min(1e-3, step.mean() / 4))
+    mean = step.mean()
+    uneven = np.abs(step - mean) > max(1e-6 * mean, min(1e-3, mean / 4))
     return int(np.argmax(uneven)) if uneven.any() else None
 
 

@@ -49,6 +49,25 @@ def _box_minimizer(w, lo, hi):
     return np.minimum(s, hi, out=s)
 
 
+# numpy's reductions over a short last axis (3 torques) cost ~10 us per call whatever N, more than the arithmetic:
+# over three columns they are written out. A maximum is exact in any order; a sum of fewer than 8 terms is added in
+# order by numpy (its pairwise summation starts at 8), so (x0 + x1) + x2 is its result to the bit.
+def _max_last(x):
+    """x.max(axis=-1), written out for a last axis of 3."""
+    if x.shape[-1] != 3:
+        return x.max(axis=-1)
+    return np.maximum(np.maximum(x[..., 0], x[..., 1]), x[..., 2])
+
+
+def _sum_last(x):
+    """x.sum(axis=-1), written out (in order) for a last axis of 3."""
+    if x.shape[-1] != 3:
+        return x.sum(axis=-1)
+    out = x[..., 0] + x[..., 1]
+    out += x[..., 2]
+    return out
+
+
 # The batched products below are einsums over explicit index pairs: numpy's stacked matmul and linalg.det on
 # (N, 3, 9) and (N, 3, 3) stacks run 2-3x slower and hold the interpreter lock, so threads could not overlap them.
 def _matvec(H, x):
@@ -94,13 +113,13 @@ def _dual_terms(mu, H, b, lo, hi, c_res, w=None):
     if w is None:
         w = _rmatvec(H, mu)
     s = _box_minimizer(w, lo, hi)
-    mb = (mu * b).sum(axis=-1)
+    mb = _sum_last(mu * b)
     cube = s * s
     cube *= s
     cube -= w * s
     g = cube.sum(axis=-1) + mb
     if c_res is not None:
-        g -= (mu**2).sum(axis=-1) / (4 * c_res)
+        g -= _sum_last(mu**2) / (4 * c_res)
     return g, s, w, mb
 
 
@@ -176,10 +195,10 @@ def _curvature(P, w):
 
 
 # Cramer's rule on the pairs h = (a, b, c, d, e, f) of [[a, b, c], [b, d, e], [c, e, f]], all six cofactors at once:
-# cofactor q = h[_LEFT[q]] h[_RIGHT[q]] - h[_LEFT2[q]] h[_RIGHT2[q]] (c00 = d f - e e, c01 = c e - b f, c02 = b e - c d,
+# cofactor q = h[_LEFT[q]] h[_RIGHT[q]] - h[_LEFT[q + 6]] h[_RIGHT[q + 6]] (c00 = d f - e e, c01 = c e - b f, c02 = b e - c d,
 # c11 = a f - c c, c12 = b c - a e, c22 = a d - b b); _ADJ lays them out as the symmetric adjugate, row by row
-_LEFT, _RIGHT, _LEFT2, _RIGHT2 = [3, 2, 1, 0, 1, 0], [5, 4, 4, 5, 2, 3], [4, 1, 2, 2, 0, 1], [4, 5, 3, 2, 4, 1]
-_ADJ = [0, 1, 2, 1, 3, 4, 2, 4, 5]
+_LEFT, _RIGHT = np.array([3, 2, 1, 0, 1, 0, 4, 1, 2, 2, 0, 1]), np.array([5, 4, 4, 5, 2, 3, 4, 5, 3, 2, 4, 1])
+_ADJ = np.array([0, 1, 2, 1, 3, 4, 2, 4, 5])
 
 
 def _factor(h, k):
@@ -193,9 +212,11 @@ def _factor(h, k):
         i, j = np.triu_indices(k)
         full[:, i, j] = full[:, j, i] = h
         return full, np.linalg.det(full)
-    cof = h[:, _LEFT] * h[:, _RIGHT]
-    cof -= h[:, _LEFT2] * h[:, _RIGHT2]
-    det = (h[:, :3] * cof[:, :3]).sum(axis=1)  # summed in order: (a c00 + b c01) + c c02
+    products = h[:, _LEFT] * h[:, _RIGHT]
+    cof = products[:, :6] - products[:, 6:]
+    det = h[:, 0] * cof[:, 0]  # (a c00 + b c01) + c c02
+    det += h[:, 1] * cof[:, 1]
+    det += h[:, 2] * cof[:, 2]
     return cof[:, _ADJ].reshape(-1, 3, 3), det
 
 
@@ -206,7 +227,9 @@ def _solve_factored(factors, det, r):
     """
     if r.shape[1] != 3:
         return np.linalg.solve(factors, r[..., None])[..., 0]
-    x = (factors * r[:, None, :]).sum(axis=2)
+    x = factors[:, :, 0] * r[:, 0, None]  # row by row, (adj_i0 r0 + adj_i1 r1) + adj_i2 r2
+    x += factors[:, :, 1] * r[:, 1, None]
+    x += factors[:, :, 2] * r[:, 2, None]
     x /= det[:, None]
     return x
 
@@ -220,7 +243,7 @@ def kkt_residuals(H, b, sigma_mpa, mu, lo, hi, reserve=None):
     r = np.einsum("nkm,nm->nk", H, sigma_mpa) - b
     if reserve is not None:
         r = r + reserve
-    primal = np.abs(r).max(axis=1)
+    primal = _max_last(np.abs(r))
     grad = 3 * sigma_mpa**2 - np.einsum("nkm,nk->nm", H, mu)
     span = hi - lo
     at_lo = sigma_mpa <= lo + 1e-12 * span
@@ -303,7 +326,7 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
         mu[warm] = mu0[warm]
     g, s, w, mb = _dual_terms(mu, H, b, lo, hi, c)
     iterations = np.full(n, max_iter)
-    scale = 1.0 + np.abs(b).max(axis=1)
+    scale = 1.0 + _max_last(np.abs(b))
     certified = np.zeros(n, dtype=bool)
     idx = np.arange(n)
     # the frames still iterating, compacted only when some have finished (no gather while all are running); a
@@ -316,11 +339,11 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
         grad = ba - _matvec(Ha, sa)
         if c is not None:
             grad -= mua / (2 * c)
-        keep = (np.abs(grad).max(axis=1) > tol * sc) & alive
+        keep = (_max_last(np.abs(grad)) > tol * sc) & alive
         if c is None:
             # Farkas certificate: mu^T b > max over the box of mu^T H sigma proves that no stress can do it
             reach = np.maximum(lo * wa, hi * wa).sum(axis=1)
-            proof = keep & (mba - reach > 1e-9 * np.abs(mua).max(axis=1) * sc)
+            proof = keep & (mba - reach > 1e-9 * _max_last(np.abs(mua)) * sc)
             certified[idx[proof]] = True
             keep &= ~proof
         gone = alive & ~keep
@@ -341,7 +364,7 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
         hess = _curvature(Pa, np.where(free, inv, 0.0))
         if c is not None:
             hess[:, diagonal] += 1.0 / (2 * c)
-        tr = hess[:, diagonal].sum(axis=1) / k
+        tr = _sum_last(hess[:, diagonal]) / k
         factors, det = _factor(hess, k)
         weak = det <= 1e-9 * tr**k
         if weak.any():
