@@ -160,7 +160,8 @@ def solve_frames(model, p, p_ddot, codes, *, formulation="projected", muscles=Tr
     reactions = np.full((n, 6), np.nan)
     reserve = np.full((n, 3), np.nan) if reserve_weight is not None else None
     optimality = np.full((n, 2), np.nan)
-    status = np.where(codes == Support.FLIGHT, Status.FLIGHT, Status.OK).astype(CODE_DTYPE)
+    status = np.full(n, Status.OK, dtype=CODE_DTYPE)
+    status[codes == Support.FLIGHT] = Status.FLIGHT
     do_muscles = muscles and model.muscles is not None
     if not do_muscles:
         status[(codes == Support.RIGHT) | (codes == Support.LEFT)] = \
@@ -169,18 +170,19 @@ def solve_frames(model, p, p_ddot, codes, *, formulation="projected", muscles=Tr
         rows = np.flatnonzero(codes == Support.of_side(side))
         if rows.size == 0:
             continue
-        leg = analyze_leg(model, side, det.joint_positions[rows], det.theta[rows],
-                          det.joint_torques[rows][:, list(LEG_JOINTS[side])], det.segment_forces[rows],
-                          det.ground_reaction[rows, :2], criterion, wrapping, reserve_weight)
+        sel = slice(None) if rows.size == n else rows  # every frame on this leg: views, not gathered copies
+        leg = analyze_leg(model, side, det.joint_positions[sel], det.theta[sel],
+                          det.joint_torques[sel][:, list(LEG_JOINTS[side])], det.segment_forces[sel],
+                          det.ground_reaction[sel, :2], criterion, wrapping, reserve_weight)
         so = leg.optimization
-        arms[rows] = leg.geometry.moment_arms
-        stresses[rows] = so.sigma
-        forces[rows] = leg.forces
-        status[rows] = so.status
-        optimality[rows] = np.column_stack((so.primal_residual, so.dual_residual))
+        arms[sel] = leg.geometry.moment_arms
+        stresses[sel] = so.sigma
+        forces[sel] = leg.forces
+        status[sel] = so.status
+        optimality[sel, 0], optimality[sel, 1] = so.primal_residual, so.dual_residual
         if reserve is not None:
-            reserve[rows] = so.reserve
-        reactions[rows] = leg.reactions
+            reserve[sel] = so.reserve
+        reactions[sel] = leg.reactions
     if det.indeterminate is not None:
         status[det.indeterminate] = Status.INDETERMINATE
     return InverseDynamicsSolution(
