@@ -10,6 +10,7 @@ the points must span a person's size (:func:`jumper.recordings.marker_data.check
 from __future__ import annotations
 
 import csv
+import io
 from itertools import islice, repeat
 from operator import itemgetter
 from pathlib import Path
@@ -52,9 +53,9 @@ def read_markers_csv(path) -> tuple[np.ndarray, dict, np.ndarray | None, str]:
     """
     path = Path(path)
     try:
-        with path.open("rb") as fh:
-            check_head(path, fh.read(4096), "marker file")
-        with path.open(encoding="utf-8-sig") as fh:
+        with path.open("rb") as raw, io.TextIOWrapper(raw, encoding="utf-8-sig") as fh:  # one open for both reads
+            check_head(path, raw.read(4096), "marker file")
+            raw.seek(0)
             first = fh.readline()
             comment = first[1:].strip() if first.startswith("#") else ""
             header = next(csv.reader([fh.readline() if first.startswith("#") else first]), None) or [""]
