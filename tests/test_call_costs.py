@@ -146,3 +146,22 @@ def test_written_out_reductions_are_numpys(shape):
     x = np.random.default_rng(9).normal(size=shape) * 10.0 ** np.random.default_rng(10).uniform(-8, 8, shape)
     assert np.array_equal(cubic._max_last(x), x.max(axis=-1))  # a maximum is exact in any order
     assert np.array_equal(cubic._sum_last(x), x.sum(axis=-1))  # fewer than 8 terms: numpy adds them in order
+
+
+@pytest.mark.parametrize("reserve_weight", [None, 10.0])  # infeasible frames flagged; or kept solvable by reserves
+def test_cubic_frames_alone_get_the_bits_of_the_batch(reserve_weight):
+    """No arithmetic mixes frames (batched halvings, compaction, pair products), so one frame alone is solved alike."""
+    from dataclasses import fields
+
+    H, b = _problem(40, 11, scale=0.01)
+    batch = cubic.solve_cubic(H, b, 0.01, 0.6, reserve_weight)
+    assert len(set(batch.iterations.tolist())) > 3  # frames leave at different iterations
+    for f in range(len(b)):
+        alone = cubic.solve_cubic(H[f : f + 1], b[f : f + 1], 0.01, 0.6, reserve_weight)
+        for field in fields(alone):
+            assert np.array_equal(getattr(alone, field.name)[0], getattr(batch, field.name)[f], equal_nan=True)
+
+
+def test_cubic_zero_frames():
+    out = cubic.solve_cubic(np.zeros((0, 3, 9)), np.zeros((0, 3)), 0.01, 0.6)
+    assert out.sigma.shape == (0, 9) and out.status.shape == (0,) and out.iterations.shape == (0,)

@@ -347,10 +347,12 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
             certified[idx[proof]] = True
             keep &= ~proof
         gone = alive & ~keep
-        if gone.any():
+        left = gone.any()
+        if left:
             s[idx[gone]], mu[idx[gone]], iterations[idx[gone]] = sa[gone], mua[gone], it
-            if not keep.any():
-                break
+        if not keep.any():
+            break
+        if left:
             alive, every = keep, False
             if keep.sum() < COMPACT * len(keep):  # gather the rows still iterating once enough have left
                 active = [x[keep] for x in active]
