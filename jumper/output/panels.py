@@ -130,9 +130,9 @@ def kept_figure(size: tuple[float, float], rows: int, columns: int) -> tuple[Fig
             a.get_legend().remove()
         a.set_title("")
         a.relim()
-        a.set_xlim(0.0, 1.0, auto=None)  # a new axes' limits, kept by a panel left empty (a model without muscles)
-        a.set_ylim(0.0, 1.0, auto=None)
+        a.set_ylim(0.0, 1.0, auto=None)  # a new axes' limits, kept by a panel left empty (a model without muscles)
         a.set_prop_cycle(None)
+    axes[0, 0].set_xlim(0.0, 1.0, auto=None)  # and the shared time axis's, set once for every axes sharing it
     return fig, axes
 
 
