@@ -1,10 +1,9 @@
 """jumper batch: the manifest's checks, Dask against the serial run, reuse of finished trials, failures, group curves.
 
 Time on the 2 shared cores: 22-28 s at a load of 2-4 (64 s before the workers were forked), nearly all in four
-LocalCluster runs (the example manifest's
-eight trials on two workers; four trials, then three of them and a failing one, for the reuse; two SYNTHETIC records
-that need no shared data, so CI runs the cluster too) and the 5 s connection timeout; the manifest and group-curve
-tests take well under a second.
+LocalCluster runs (the example manifest's eight trials on two workers; four trials, then three of them and a
+failing one, for the reuse; two SYNTHETIC records that need no shared data, so CI runs the cluster too) and the 5 s
+connection timeout; the manifest and group-curve tests take well under a second.
 """
 
 import os
