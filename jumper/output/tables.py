@@ -36,7 +36,7 @@ from jumper.errors import JumperError
 from jumper.model.names import LEG_JOINTS
 from jumper.model.vocabulary import SIDES, Status, Support, labels
 from jumper.output.conventions import HINGES, RULE, anatomical_moments, leg_conventions, muscle_columns, opensim_coordinate_names
-from jumper.recordings.writers import atomic_open, negated_fields, number_fields, write_text
+from jumper.recordings.writers import atomic_open, number_fields, write_text
 
 SYNTHETIC_NOTE = "SYNTHETIC motion (jumper.synthesis), not a measurement"
 LEG_REACTIONS = ("hip_x", "hip_y", "knee_x", "knee_y", "ankle_x", "ankle_y")
@@ -202,10 +202,12 @@ def _sto_table(sol, cols: list[Column]) -> list[Column]:
 def _sto_plan(sol, cols: list[Column]) -> list[tuple[str, int | str]]:
     """Return how each column of :func:`_sto_table` gets its text from the CSV's columns ``cols``.
 
-    ("csv", i): the text of CSV column i (numbers, zero-filled by group); ("negated", i): that of -column i (the
-    torque of a hinge whose moment is its negative); ("code", i): a code or flag as a number; ("valid", group): a
-    validity flag. A non-finite value outside the groups (OpenSim's Storage stops reading there) is refused with
-    its frame and column.
+    ("csv", i): the text of CSV column i (numbers, zero-filled by group); ("negated", i): that of -column i, the
+    torque of a hinge whose moment is its negative ("-" before the text of x, then "--" taken out of the line:
+    printf writes the sign, then the digits of |x|, for 0 / -0 and inf too; an empty field is never written,
+    its group is 0 there); ("code", i): a code or flag as a number; ("valid", group): a validity flag. A
+    non-finite value outside the groups (OpenSim's Storage stops reading there) is refused with its frame and
+    column.
     """
     index = {c.name: i for i, c in enumerate(cols)}
     moments = {f"{name}_moment": (index[hinge.moment_column], hinge.sign) for name, hinge in
@@ -248,7 +250,7 @@ def _sto_fields(cols, plan, rows: slice, csv: list[list[str]]) -> list[list[str]
             text = {v: FORMAT % float(v) for v in np.unique(values).tolist()}
             out.append([text[v] for v in values.tolist()])
             continue
-        fields = csv[i] if how == "csv" else negated_fields(csv[i])
+        fields = csv[i] if how == "csv" else list(map("-".__add__, csv[i]))  # "--" is taken out of the line later
         group = cols[i].group
         if group is not None and not valid[group].all():
             if not valid[group].any():
@@ -298,9 +300,9 @@ def _write_tables(sol, csv_path: Path | None, sto_path: Path | None) -> None:
                       for c in cols]
             if csv_fh is not None:
                 csv_fh.write("\n".join(map(",".join, zip(*fields, strict=True))) + "\n")
-            if sto_fh is not None:
-                sto_fh.write("\n".join(map("\t".join, zip(*_sto_fields(cols, plan, rows, fields), strict=True)))
-                             + "\n")
+            if sto_fh is not None:  # a negated field "-" + "-x" is x: printf writes the sign, then the digits of |x|
+                text = "\n".join(map("\t".join, zip(*_sto_fields(cols, plan, rows, fields), strict=True)))
+                sto_fh.write(text.replace("\t--", "\t") + "\n")
     if csv_path is not None:
         write_text(csv_path.with_suffix(".json"), json.dumps(_metadata(sol, cols, csv_path.name,
                                                                        csv_path.with_suffix(".sto").name), indent=2)

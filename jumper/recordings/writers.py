@@ -167,20 +167,6 @@ def number_fields(values, number: str = "%.9g", cache: dict | None = None) -> li
     return out
 
 
-def negated_fields(fields: list[str]) -> list[str]:
-    """Text of -x from the printf text of x (``number_fields``): the sign toggled, empty fields left empty.
-
-    printf writes the sign, then the digits of |x| (rounded on the magnitude), so ``%g`` of -x is the text of x
-    with its leading "-" added or removed, for every x including 0 / -0 and inf; NaN is an empty field both ways.
-
-    Parameters
-    ----------
-    fields : list of str
-        Texts of x.
-    """
-    return [f[1:] if f[:1] == "-" else ("-" + f if f else f) for f in fields]
-
-
 def write_rows(fh, columns: list[np.ndarray], sep: str, number: str | list[str] = "%.9g",
                block: int = 10_000) -> None:
     """Write N rows of ``columns`` (each (N,)) to the open text file ``fh``, one line per row.
