@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from jumper.analysis import group_curves as gc
-from jumper.analysis.manifest import key_lines, read_manifest
+from jumper.analysis.manifest import Trial, key_lines, read_manifest
 from jumper.cli import main
 from jumper.errors import JumperError
 from jumper.model.vocabulary import Support
@@ -365,3 +365,23 @@ def test_local_cluster_on_synthetic_records_equals_the_serial_run(tmp_path, mode
         # the hop's, step's and jump's contacts: the record starts in the approach flight and ends in the jump's
         assert alone.figures["synthetic"] and alone.figures["contacts"] == 3
     assert [p.name for p in result.figures] == ["group_curves_jumper.png"]
+
+
+# ---- the order trials are handed to the cluster ----
+
+@pytest.mark.parametrize("trials, expected", [
+    # the example manifest's shape: two one-trial subjects (largest first), then the six-trial one, largest first
+    ([("DJ1", "s4", 388), ("DJ2", "s4", 389), ("run", "h2", 841), ("sprint", "ja1", 450), ("DJ3", "s4", 370)],
+     ["run", "sprint", "DJ2", "DJ1", "DJ3"]),
+    # equal counts: each subject's trials together (by subject name), not interleaved by size
+    ([("a1", "a", 10), ("b1", "b", 30), ("a2", "a", 20), ("b2", "b", 5)], ["a2", "a1", "b1", "b2"]),
+    # one subject: plain largest first
+    ([("x", "s", 1), ("y", "s", 3), ("z", "s", 2)], ["y", "z", "x"]),
+])
+def test_run_order_small_subjects_first_largest_trial_first(tmp_path, trials, expected):
+    made = []
+    for name, subject, size in trials:
+        markers = tmp_path / f"{name}.trc"
+        markers.write_bytes(b"0" * size)
+        made.append(Trial(name, 1, name, subject, markers, None, None, None, 60.0, 1.7, "male"))
+    assert [t.name for t in batch_module.run_order(made)] == expected

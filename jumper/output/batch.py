@@ -16,9 +16,10 @@ Dask (the optional extra ``cluster``) is imported inside :func:`batch` so that e
 included, imports without it.
 
 Cost (scripts/bench_batch.py): the LocalCluster's workers are forked from this process on Linux
-(:data:`START_METHOD`), so they start with its imports instead of importing the stack again; the largest trials run
-first; a subject's group figure is drawn on the cluster as soon as its trials are done, ahead of the trials still
-queued; each worker reuses its figures between trials (:func:`jumper.output.panels.kept_figure`).
+(:data:`START_METHOD`), so they start with its imports instead of importing the stack again; trials run subject by
+subject, small subjects first (:func:`run_order`); a subject's group figure is drawn on the cluster as soon as its
+trials are done, ahead of the trials still queued; each worker reuses its figures between trials
+(:func:`jumper.output.panels.kept_figure`).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ import os
 import sys
 import tempfile
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -225,17 +227,33 @@ def _connect(scheduler, workers: int, stack: contextlib.ExitStack):
             from None
 
 
-def _priority(trial: Trial) -> int:
-    """Return a trial's Dask priority: its markers file's size [bytes] (higher runs first: the largest first)."""
-    return trial.markers.stat().st_size
+def run_order(todo: list[Trial]) -> list[Trial]:
+    """Return the trials in the order they are handed to the cluster.
+
+    Subjects with fewer trials first, each subject's trials together, the largest recording (markers file
+    [bytes]) first within a subject: the small subjects finish early and their group figures are drawn while the
+    larger subjects' trials still run, and the long trials of a subject do not trail it.
+
+    Parameters
+    ----------
+    todo : list of Trial
+        The trials to run.
+    """
+    count = Counter(t.subject for t in todo)
+    return sorted(todo, key=lambda t: (count[t.subject], t.subject, -t.markers.stat().st_size))
 
 
 def _run(client, todo: list[Trial], models: dict, out: Path, code: str, done) -> None:
-    """Run ``todo`` on the Dask ``client``, handing each :class:`TrialResult` to ``done`` as it arrives."""
+    """Run ``todo`` on the Dask ``client``, handing each :class:`TrialResult` to ``done`` as it arrives.
+
+    Submitted in :func:`run_order`, with Dask priorities falling in that order (higher runs first; submitting in
+    order matters too: Dask hands each worker its first tasks as they arrive).
+    """
     from dask.distributed import as_completed
 
-    futures = {client.submit(run_trial, t, models[t.name], out / t.out, code, pure=False, priority=_priority(t),
-                             key=f"jumper-trial-{t.name}-{os.urandom(4).hex()}"): t for t in todo}
+    ordered = run_order(todo)
+    futures = {client.submit(run_trial, t, models[t.name], out / t.out, code, pure=False, priority=len(ordered) - k,
+                             key=f"jumper-trial-{t.name}-{os.urandom(4).hex()}"): t for k, t in enumerate(ordered)}
     for future in as_completed(futures, loop=client.loop):
         trial = futures[future]
         try:
@@ -350,7 +368,7 @@ def batch(manifest_path, out_dir, scheduler=None, workers=None, progress=None) -
         progress(len(results), total)
 
     drawing: dict = {}  # subject -> its figure on the cluster, submitted once all its trials are done
-    ahead = 1 + max((_priority(t) for t in todo), default=0)
+    ahead = len(todo) + 1  # above every trial's priority (_run)
     with contextlib.ExitStack() as stack:
         client = None
 
