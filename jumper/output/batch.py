@@ -61,10 +61,13 @@ START_METHOD = "fork" if sys.platform.startswith("linux") else "spawn"
 (jumper, NumPy, Pinocchio, Matplotlib, Dask) already imported, where a spawned one imports them again (~2 s CPU per
 worker, measured on the shared trials: scripts/bench_batch.py). Spawned elsewhere (macOS: forking a process that has
 loaded its system frameworks is unsafe; Windows cannot fork)."""
-CLUSTER_CONFIG = {"distributed.worker.multiprocessing-method": START_METHOD, "distributed.worker.profile.enabled": False}
-"""Dask settings of the LocalCluster: the start method, and no statistical profiler in the workers (it samples
-the running task's stack every 10 ms for the dashboard, which a batch does not serve). A forked worker keeps this
-process's BLAS thread setting (Dask's OMP/OPENBLAS_NUM_THREADS=1 take effect only in a new interpreter)."""
+CLUSTER_CONFIG = {"distributed.worker.multiprocessing-method": START_METHOD, "distributed.worker.profile.enabled": False,
+                  "distributed.scheduler.worker-saturation": 1.0}
+"""Dask settings of the LocalCluster: the start method; no statistical profiler in the workers (it samples the
+running task's stack every 10 ms for the dashboard, which a batch does not serve); one task per worker at a time
+(Dask's default 1.1 hands each single-threaded worker two, so a group figure waited behind a queued trial). A
+forked worker keeps this process's BLAS thread setting (Dask's OMP/OPENBLAS_NUM_THREADS=1 take effect only in a new
+interpreter)."""
 CONNECT_TIMEOUT = 5.0
 """Seconds to reach a scheduler before giving up (Dask's ``Client(timeout=...)``)."""
 STAMP, CONTACTS, TABLE, GROUP_CSV, MODELS = "stamp.json", "contacts.csv", "trials.csv", "group_curves.csv", "_models"
