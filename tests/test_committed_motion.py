@@ -25,42 +25,42 @@ def _known(reason):
 
 
 CHECKS = [
-    pytest.param("pinned points drift", id="drift"),  # <= 1 mm while pinned (2.7e-12 mm measured)
+    pytest.param("pinned points drift", id="drift"),  # <= 1 mm while pinned (1.8e-12 mm measured)
     # the solver holds the feet above the runway at its nodes only; between them the swing feet dip
     pytest.param("no foot point below the runway", id="runway",
-                 marks=_known("the right toe 25.1 mm under the runway at t = 0.28 s (hop flight), the left toe "
-                              "19.4 mm at 0.47 s, the left P 10.4 mm at 0.73 s (swinging through the step)")),
+                 marks=_known("the right toe 24.6 mm under the runway at t = 0.28 s (hop flight), the left toe "
+                              "17.0 mm at 0.47 s, the left P 11.6 mm at 0.735 s (swinging through the step)")),
     # the truth's centre of pressure is the one the construction imposes (heel, between heel and toe, toe)
     pytest.param("centre of pressure on the foot (loaded frames, truth)", id="cop-truth"),
     # the analysis puts the pressure centre that sits on the heel or toe landmark to both sides of it
     pytest.param("centre of pressure on the foot (loaded frames, analysis", id="cop-analysis",
-                 marks=_known("26 of 54 loaded frames off the foot, up to 120 mm (analysis at 20 Hz; 32 of 54, up "
-                              "to 84 mm at 10 Hz)")),
-    # the reaction interpolated between the solver's nodes needs 0.87 where R_y is only 0.10 BW (t = 0.110 s,
-    # the hop's flat foot down) and 0.84 5 ms before the step's take-off; the 10 Hz filter hid it (0.66)
-    pytest.param("friction needed |R_x| / R_y (truth)", id="friction-truth", marks=_known("0.87 (<= 0.8)")),
-    pytest.param("friction needed |R_x| / R_y (analysis", id="friction-analysis",
-                 marks=_known("0.85 at 20 Hz (the truth's 0.87; 0.66 at 10 Hz)")),
+                 marks=_known("27 of 54 loaded frames off the foot, up to 89 mm (analysis at 20 Hz; 33 of 54, up "
+                              "to 87 mm at 10 Hz)")),
+    # the reaction inside the friction cone between the nodes (curves.cone_reaction): 0.80, the solver's own bound
+    pytest.param("friction needed |R_x| / R_y (truth)", id="friction-truth"),
+    pytest.param("friction needed |R_x| / R_y (analysis", id="friction-analysis"),  # 0.74 at 20 Hz
     pytest.param("R_y >= 0 in contact (truth)", id="pull-truth"),  # the reaction never pulls (-1.6e-14 BW)
     pytest.param("R_y >= 0 in contact (analysis", id="pull-analysis"),  # 0.13 BW at 20 Hz
-    # the solver keeps hips and ankles on their range bounds at the nodes; the curves between them overshoot
+    # the solver keeps hips and ankles on their range bounds at the nodes; the flights' end intervals (their rates
+    # prescribed) and the landing bump still pass them
     pytest.param("joints within range", id="ranges",
-                 marks=_known("right hip -60.9 deg (range -40) at t = 1.19 s, left hip -66.7 deg at 0.64 s, right "
-                              "ankle -65.8 deg, right shoulder -77.9 deg, knees -7.8 / -11.6 deg (range -5)")),
-    pytest.param("flights ballistic", id="ballistic"),  # residual <= 1e-6 BW on the exact motion (6e-15 measured)
+                 marks=_known("right hip -55.3 deg (range -40) at t = 1.20 s, left hip -59.8 deg at 0.64 s, ankles "
+                              "-65.7 / -67.1 deg (range -60), shoulders -75.2 / -70.1 deg, knees -5.8 / -8.1 deg "
+                              "(range -5): 39 frames outside in all")),
+    pytest.param("flights ballistic", id="ballistic"),  # residual <= 1e-6 BW on the exact motion (9e-15 measured)
     pytest.param("contact times", id="contact-times"),  # 0.150 / 0.180 / 0.200 s
-    pytest.param("peak vertical reaction", id="peaks"),  # 3.90 / 4.98 / 5.23 BW, within 3-6 BW
+    pytest.param("peak vertical reaction", id="peaks"),  # 3.90 / 4.99 / 5.22 BW, within 3-6 BW
     # the rebuilt motion's own torques: the stance knee flexes in the step's and jump's ball sub-phase
     pytest.param("knee extension / ankle plantar flexion torque positive (truth)", id="torque-signs-truth",
-                 marks=_known("knee extension 94 / 72 / 55 % of the hop's, step's and jump's contact, ankle "
+                 marks=_known("knee extension 94 / 78 / 60 % of the hop's, step's and jump's contact, ankle "
                               "plantar flexion 81 % of the hop's (truth; >= 90 % asked)")),
     pytest.param("knee extension / ankle plantar flexion torque positive (analysis", id="torque-signs-analysis",
-                 marks=_known("knee extension 88 / 72 / 50 %, ankle plantar flexion 88 % of the hop's (analysis "
+                 marks=_known("knee extension 88 / 78 / 50 %, ankle plantar flexion 88 % of the hop's (analysis "
                               "at 20 Hz; the 10 Hz analysis 94 / 89 / 55 %)")),
     pytest.param("static optimization feasible", id="muscles",
                  marks=_known("94 % of the 54 contact frames feasible without reserves at 20 Hz, 89 % at 10 Hz "
                               "(>= 95 % asked)")),
-    # the 20 Hz response keeps every true peak within 1 %: 0.2 / 1.1 / 1.4 % through the whole pipeline
+    # the 20 Hz response keeps every true peak within 1 %: 0.2 / 1.1 / 1.3 % through the whole pipeline
     pytest.param("true peaks given back", id="peak-recovery"),
 ]
 
@@ -86,10 +86,10 @@ def test_must_show(checks, name):
 
 
 def test_every_analysis_check_carries_its_10_hz_value(checks):
-    # the paper's comparison beside each pass/fail analysis check: the 10 Hz peaks lose 10.5 / 10.9 % (step, jump)
+    # the paper's comparison beside each pass/fail analysis check: the 10 Hz peaks lose 10.7 / 10.8 % (step, jump)
     analysed = {k: c for k, c in checks.items() if "analysis at 20 Hz" in k}
     assert len(analysed) == 6 and all("at_10hz" in c for c in analysed.values())
-    assert analysed["true peaks given back (analysis at 20 Hz)"]["at_10hz"] == "1.2% / 10.5% / 10.9%"
+    assert analysed["true peaks given back (analysis at 20 Hz)"]["at_10hz"] == "1.1% / 10.7% / 10.8%"
 
 
 def test_the_checks_cutoff_follows_its_rule(data):
@@ -99,7 +99,7 @@ def test_the_checks_cutoff_follows_its_rule(data):
     assert max(abs(x) for x in filter_peak_losses(data, fc)) <= FILTER_BUDGET
     assert max(abs(x) for x in filter_peak_losses(data, fc - CUTOFF_STEP)) > FILTER_BUDGET
     # at the paper's 10 Hz the response alone takes ~10 % off the step's and jump's peaks (they rise in 25 ms)
-    assert [round(x, 3) for x in filter_peak_losses(data, 10.0)] == [0.008, 0.102, 0.107]
+    assert [round(x, 3) for x in filter_peak_losses(data, 10.0)] == [0.007, 0.104, 0.106]
 
 
 def test_filter_loss_of_a_half_sine_is_the_responses(data):
@@ -131,6 +131,29 @@ def test_check_cutoff_needs_a_fast_enough_record(rate, message):
             "truth_ground_reaction": np.c_[0 * t, ((t > 0.5) & (t < 0.7)) * 1.0, 0 * t]}
     with pytest.raises(jumper.JumperError, match=message):
         check_cutoff(fake)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])  # three seeded random reactions, some nodes on the cone, some unloaded
+def test_cone_reaction_stays_in_the_cone_and_the_shift_lands(seed):
+    # PCHIP does not overshoot its nodes, so |rho(t)| <= mu and R_x = rho R_y stays in the cone; the shift carried
+    # by the weight w = R_y (mu^2 - rho^2) meets its four end conditions to round-off of the exact antiderivatives
+    from jumper.synthesis.curves import cone_reaction, load_shaped_shift
+
+    rng = np.random.default_rng(seed)
+    t = np.sort(rng.uniform(0.0, 0.2, 12))
+    R_y = rng.uniform(0.0, 40.0, 12)
+    R_y[[0, -1]] = 0.0
+    R_x = rng.uniform(-1.0, 1.0, 12) * R_y
+    R_x[3] = 0.8 * R_y[3]
+    force, weight = cone_reaction(t, R_x, R_y, 0.8)
+    dense = np.linspace(t[0], t[-1], 20001)
+    f = force(dense)
+    assert np.all(np.abs(f[:, 0]) <= 0.8 * f[:, 1] + 1e-12 * R_y.max()) and f[:, 1].min() >= -1e-12 * R_y.max()
+    assert weight(dense).min() >= -1e-12 * R_y.max()
+    shift, _ = load_shaped_shift(weight, t[0], t[-1], np.array([0.004, -0.002]), 0.8)
+    d, d_dot, d_ddot = shift(np.array([t[0], t[-1]]))
+    assert np.abs(d[0]).max() < 1e-15 and np.abs(d_dot).max() < 1e-12 and np.abs(d[1] - [0.004, -0.002]).max() < 1e-12
+    assert np.abs(d_ddot).max() < 1e-12  # the weight vanishes at the unloaded ends
 
 
 @pytest.fixture(scope="module")

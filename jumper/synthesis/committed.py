@@ -1,4 +1,4 @@
-"""The committed SYNTHETIC triple jump: a predictive simulation's collocation nodes turned into an exact C2 motion.
+"""The committed SYNTHETIC triple jump: a predictive simulation's collocation nodes turned into an exact C1 motion.
 
 The optimal-control problem (:mod:`jumper.synthesis.ocp`) gives q, v, a at its nodes, from a trapezoidal rule: its
 configurations are smooth, but its node accelerations carry an odd-even mode (+-500 rad/s^2 on the ankle: the rule
@@ -7,14 +7,17 @@ fixes only a_k + a_k+1) and its pinned points are still only on average (v_k + v
 contact and flight laws hold exactly at every instant:
 
 * curves: quintic splines (C4) through the node values of the 13 hinge angles phi (+Z, paper order), one per
-  contact, their rates and accelerations at both ends prescribed, and clamped cubics (rates prescribed) in the
-  flights (:func:`jumper.synthesis.curves.clamped`), so q and v are continuous across every switch and the
-  hinge accelerations step there (up to 1.7e4 rad/s^2 on the swinging ankle); the foot's absolute angle theta_f
+  contact, their rates and accelerations at both ends prescribed, and in the flights cubics with the end rates
+  prescribed (:func:`jumper.synthesis.curves.range_safe`: per hinge the clamped C2 spline, or, where that leaves
+  the joint's range further than the nodes do, the C1 monotone one), so q and v are continuous across every
+  switch and the hinge accelerations step there and at the monotone flight curves' nodes (up to 1.7e4 rad/s^2
+  on the swinging ankle, whose solver nodes zig-zag by +-3e4 rad/s^2); the foot's absolute angle theta_f
   as the contact's hinges in the heel and ball sub-phases (rate and acceleration zero where they meet the flat
   one) and constant in the flat sub-phase;
 * contacts: the pinned point (the heel in the heel and flat sub-phases, the toe landmark in the ball one) stays
-  exactly where it arrived; the centre of mass follows the solver's reaction and the angular momentum its moment
-  with the force at the heel, the toe, or between them (:meth:`_Builder.contact`); the root follows
+  exactly where it arrived; the centre of mass follows the solver's reaction, interpolated inside the friction
+  cone (:func:`jumper.synthesis.curves.cone_reaction`), and the angular momentum its moment with the force at the
+  heel, the toe, or between them (:meth:`_Builder.contact`); the root follows
   (:func:`jumper.synthesis.motion.stance_state`);
 * flights: re-integrated by :func:`jumper.synthesis.motion.flight_state` from the take-off (backwards from the first
   touch-down for the approach), so the centre of mass is exactly on its parabola and the angular momentum about it
@@ -43,7 +46,8 @@ from jumper.model.kinematics import angular_momentum, centre_of_mass, hinge_angl
 from jumper.model.loading import GRAVITY
 from jumper.model.names import LEG_SEGMENTS
 from jumper.model.vocabulary import CODE_DTYPE, Support
-from jumper.synthesis.curves import bumped, clamped, quintic, reference, triple
+from jumper.synthesis.curves import bumped, cone_reaction, load_shaped_shift, quintic, range_safe, reference, triple
+from jumper.synthesis.limits import MU
 from jumper.synthesis.motion import flight_evaluator, flight_state, momentum_rate, stance_state
 from jumper.synthesis.nodes import CommittedMotion, Nodes
 from jumper.synthesis.phases import Mode
@@ -67,7 +71,8 @@ class _Builder:
         self.phi = hinge_angles(model, nodes.q)
         self.corrections: dict = {"touch_down_rates": {}, "switch_accelerations": {}, "flight_bumps": {},
                                   "flight_times": {}, "landings": {},
-                                  "take_off_com_shift_mm": {}, "trunk_change_deg": {}}
+                                  "take_off_com_shift_mm": {}, "take_off_shift_cone_share": {},
+                                  "trunk_change_deg": {}}
         self.pieces: list = []  # (t0, t1, evaluate, mode, side)
         self.events: dict = {}
 
@@ -100,9 +105,11 @@ class _Builder:
     def contact(self, i, offset, td_state):
         """Add the three pieces of the contact starting at sub-phase i, from the touch-down state; return the TO state.
 
-        The centre of mass follows m c_ddot = R + m g with R (R_x, R_y) the solver's node reaction interpolated by a
-        monotone cubic (PCHIP: no overshoot, so R_y >= 0 between non-negative nodes), integrated exactly from the
-        touch-down's position and velocity; the foot angle and the hinges other than the stance hip, knee and
+        The centre of mass follows m c_ddot = R + m g with R (R_x, R_y) the solver's node reaction interpolated by
+        :func:`jumper.synthesis.curves.cone_reaction` (R_y >= 0 and |R_x| <= mu R_y between the nodes), integrated
+        exactly from the touch-down's position and velocity, plus the shift to the solver's take-off position
+        carried by the cone's weight (:func:`jumper.synthesis.curves.load_shaped_shift`); the foot angle and the
+        hinges other than the stance hip, knee and
         ankle are quintic splines through the nodes; those three follow from the centre of mass
         (:func:`jumper.synthesis.motion.stance_state`). The lower trunk's angle makes the angular momentum about
         the centre of mass L(t) = L_td + int (x_C - c_x) R_y + c_y R_x dt, with x_C the heel's, the toe's or, in
@@ -116,7 +123,7 @@ class _Builder:
         q_td, v_td, a_td = td_state
         tn = n.t[first:last + 1] + offset
         t_td = tn[0]
-        force = PchipInterpolator(tn, n.reaction[first:last + 1, :2] / model.mass)
+        force, weight = cone_reaction(tn, *(n.reaction[first:last + 1, :2].T / model.mass), MU)
         velocity, position = force.antiderivative(1), force.antiderivative(2)
         c0, cd0, _ = (x[0] for x in centre_of_mass(model, q_td[None], v_td[None], a_td[None]))
         g = np.array([0.0, -GRAVITY])
@@ -126,20 +133,20 @@ class _Builder:
             return (c0 + cd0 * dt + 0.5 * g * dt**2 + position(t) - position(t_td) - velocity(t_td) * dt,
                     cd0 + g * dt + velocity(t) - velocity(t_td), g + force(t))
 
-        # where the solver has the centre of mass at take-off, relative to the heel's anchor: reached by a
-        # smoothstep D (10 s^3 - 15 s^4 + 6 s^5), which leaves the position, velocity and force at both ends alone
+        # where the solver has the centre of mass at take-off, relative to the heel's anchor: reached by a shift D
+        # carried by the cone's weight (curves.load_shaped_shift), which leaves the position and velocity at
+        # touch-down, the velocity at take-off and the reaction on the cone or unloaded alone
         heel_node = _point(model, side, "heel", n.q[first], np.zeros(16), np.zeros(16))[0]
         anchor = _point(model, side, "heel", q_td, v_td, a_td)[0]
         target = anchor + centre_of_mass(model, n.q[last][None])[0] - heel_node
-        T = tn[-1] - t_td
         D = target - free(tn[-1:])[0][0]
         self.corrections["take_off_com_shift_mm"][f"TO{number}"] = [float(x * 1e3) for x in D]
 
+        shift, share = load_shaped_shift(weight, t_td, tn[-1], D, MU)
+        self.corrections["take_off_shift_cone_share"][f"TO{number}"] = share  # <= 1: the reaction stays in the cone
+
         def com(t):
-            x = ((t - t_td) / T)[:, None]
-            c, cd, cdd = free(t)
-            return (c + D * x**3 * (10 - 15 * x + 6 * x * x), cd + D * 30 * x * x * (1 - x) ** 2 / T,
-                    cdd + D * 60 * x * (1 - x) * (1 - 2 * x) / T**2)
+            return tuple(x + y for x, y in zip(free(t), shift(t), strict=True))
 
         def trunk_of(x):
             return x[:, 2] + hinge_angles(model, x)[:, :3].sum(1)
@@ -211,7 +218,7 @@ class _Builder:
         # force at the centre of pressure; its integral from the touch-down sets the lower trunk's rate
         grid = np.unique(np.r_[np.linspace(tn[0], tn[-1], 16 * (last - first) + 1), bounds])
         c_grid, _, cdd_grid = com(grid)
-        R_grid = model.mass * (cdd_grid - g)  # the reaction the centre of mass's path needs (smoothstep included)
+        R_grid = model.mass * (cdd_grid - g)  # the reaction the centre of mass's path needs (shift included)
         gamma = (cop_x(grid) - c_grid[:, 0]) * R_grid[:, 1] + c_grid[:, 1] * R_grid[:, 0]
         L_target = CubicSpline(grid, gamma).antiderivative()
         L_td = float(angular_momentum(model, q_td[None], v_td[None])[0])
@@ -284,12 +291,12 @@ class _Builder:
             values[0] = hinge_angles(model, q0[None])[0]
         rates = hinge_angles(model, v0[None])[0], hinge_angles(model, a0[None])[0]
         if i == 0:  # approach: backwards from the first touch-down
-            phi = clamped(tn, values, ref(tn[0], 1), rates[0])
-            self.pieces.append((tn[0], tn[-1], flight_evaluator(model, tn[-1], (q0, v0), phi), Mode.FLIGHT, None))
+            phi = range_safe(tn, values, ref(tn[0], 1), rates[0], model)
+            self.pieces.append((tn[0], tn[-1], flight_evaluator(model, tn[-1], (q0, v0), phi, tn), Mode.FLIGHT, None))
             return None, offset
         if i == len(n.subphases) - 1:  # the last flight: forwards, free end
-            phi = clamped(tn, values, rates[0], ref(tn[-1], 1))
-            self.pieces.append((tn[0], tn[-1], flight_evaluator(model, tn[0], (q0, v0), phi), Mode.FLIGHT, None))
+            phi = range_safe(tn, values, rates[0], ref(tn[-1], 1), model)
+            self.pieces.append((tn[0], tn[-1], flight_evaluator(model, tn[0], (q0, v0), phi, tn), Mode.FLIGHT, None))
             return None, offset
         # the landing posture: the node's hinges and root angle; the heel on the runway at the flight's end
         side = n.subphases[i + 1][2]
@@ -314,7 +321,7 @@ class _Builder:
         momentum = np.array([model.mass * cd_td[0], model.mass * cd_td[1],
                              L0 + model.mass * (r[0] * cd_td[1] - r[1] * cd_td[0])])
         v_td, a_td = self.still_landing(i + 1, q_td, momentum)
-        phi = clamped(times, values, rates[0], hinge_angles(model, v_td[None])[0])
+        phi = range_safe(times, values, rates[0], hinge_angles(model, v_td[None])[0], model)
         grid = np.linspace(times[0], times[-1], 32 * (last - first) + 1)[1:]
 
         def end_theta(c):
@@ -331,14 +338,14 @@ class _Builder:
             raise JumperError(f"committed motion: the {name} flight's root angle misses the touch-down by {res:.2e} rad")
         self.corrections["flight_bumps"][name] = [float(x) for x in c]
         phi_of_t = bumped(phi, times[0], times[-1], c)
-        evaluate = flight_evaluator(model, times[0], (q0, v0), phi_of_t)
+        evaluate = flight_evaluator(model, times[0], (q0, v0), phi_of_t, times)
         self.pieces.append((times[0], times[-1], evaluate, Mode.FLIGHT, None))
         end = tuple(x[-1] for x in evaluate(grid))
         return end, offset + (T - T_nodes)
 
 
 def committed_motion(model, nodes: Nodes, rate: float, times=None) -> CommittedMotion:
-    """Return the exact C2 motion of ``nodes`` for ``model`` sampled at ``rate`` [Hz] (module docstring).
+    """Return the exact C1 motion of ``nodes`` for ``model`` sampled at ``rate`` [Hz] (module docstring).
 
     Parameters
     ----------

@@ -135,18 +135,23 @@ Gauss-Legendre quadrature, :func:`jumper.synthesis.motion.flight_state`): wider 
 times, so a few sparse times come out as accurate as the 100 Hz files (which have no wider gap)."""
 
 
-def flight_evaluator(model, t0, state, phi):
-    """Return the evaluator t -> (q, v, a) of a flight from ``state`` (q, v) at t0; ``phi`` a spline or a phi_of_t function."""
+def flight_evaluator(model, t0, state, phi, knots=()):
+    """Return the evaluator t -> (q, v, a) of a flight from ``state`` (q, v) at t0; ``phi`` a spline or a phi_of_t function.
+
+    The root angle is integrated between consecutive evaluation times (:func:`flight_state`), so the evaluator
+    adds the curve's ``knots`` [s] (where its acceleration may step: Gauss-Legendre converges slowly across a kink)
+    and fills gaps wider than :data:`QUADRATURE_GAP`, and returns the requested times only.
+    """
     phi_of_t = phi if not hasattr(phi, "derivative") else (lambda s: triple(phi, s))
+    knots = np.asarray(knots, dtype=float)
 
     def evaluate(t):
         t = np.asarray(t, dtype=float)
-        ordered = np.unique(np.r_[t0, t])
-        fill = [np.linspace(lo, hi, int(np.ceil((hi - lo) / QUADRATURE_GAP)) + 1)[1:-1]
-                for lo, hi in zip(ordered[:-1], ordered[1:], strict=True) if hi - lo > QUADRATURE_GAP + 1e-9]
-        if not fill:
-            return flight_state(model, t0, state, t, phi_of_t)
-        times = np.unique(np.r_[t, np.concatenate(fill)])
+        lo, hi = min(t0, float(t.min())), max(t0, float(t.max()))
+        ordered = np.unique(np.r_[t0, t, knots[(knots > lo) & (knots < hi)]])
+        fill = [np.linspace(a, b, int(np.ceil((b - a) / QUADRATURE_GAP)) + 1)[1:-1]
+                for a, b in zip(ordered[:-1], ordered[1:], strict=True) if b - a > QUADRATURE_GAP + 1e-9]
+        times = np.unique(np.concatenate([ordered, *fill]))
         rows = np.searchsorted(times, t)
         return tuple(x[rows] for x in flight_state(model, t0, state, times, phi_of_t))
 
