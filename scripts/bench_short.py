@@ -229,6 +229,7 @@ def main(argv=None):
     parser.add_argument("--compare", help="compare the outputs with this .npz")
     parser.add_argument("--stages", action="store_true", help="per-stage times of a 200-frame call")
     parser.add_argument("--repeat", type=int, default=30)
+    parser.add_argument("--sizes", type=int, nargs="+", default=[200, 1000], help="frame counts")
     args = parser.parse_args(argv)
     if args.save:
         np.savez(args.save, **outputs())
@@ -245,7 +246,7 @@ def main(argv=None):
         for name, ms in stages().items():
             print(f"{name}: {ms:.3f} ms")
         return 0
-    print("\n".join(short_record(repeat=args.repeat)))
+    print("\n".join(short_record(args.sizes, repeat=args.repeat)))
     return 0
 
 

@@ -165,3 +165,40 @@ def test_cubic_frames_alone_get_the_bits_of_the_batch(reserve_weight):
 def test_cubic_zero_frames():
     out = cubic.solve_cubic(np.zeros((0, 3, 9)), np.zeros((0, 3)), 0.01, 0.6)
     assert out.sigma.shape == (0, 9) and out.status.shape == (0,) and out.iterations.shape == (0,)
+
+
+@pytest.mark.parametrize("formulation", ["projected", "full"])  # Eq. 15; Eq. 13 with the rigid reactions
+def test_blocks_give_the_bits_of_one_pass(formulation, monkeypatch):
+    """The per-frame stages run block by block (cache-sized): every output equals one pass over all frames."""
+    from dataclasses import fields
+
+    import jumper
+    from jumper.analysis import chunks
+    from jumper.export.peers import smooth_single_support
+    from jumper.model.kinematics import p_from_q, rigid_velocity_acceleration
+
+    model = jumper.load_model()
+    _, q, v, a = smooth_single_support(model, duration=1.2, rate=200.0, seed=4)  # SYNTHETIC, 240 frames
+    p = p_from_q(model, q)
+    _, p_ddot = rigid_velocity_acceleration(model, q, v, a)
+    # every kind of frame, in runs that straddle the block edges: stance on either leg, flight, double support
+    support = np.array(["right"] * 100 + ["flight"] * 30 + ["left"] * 50 + ["double"] * 20 + ["right"] * 40)
+    one = jumper.inverse_dynamics(model, p, p_ddot, support, formulation=formulation)
+    monkeypatch.setattr(chunks, "BLOCK", 37)
+    assert len(chunks.blocks(len(p))) == 7
+    blocked = jumper.inverse_dynamics(model, p, p_ddot, support, formulation=formulation)
+    for f in fields(one):
+        x, y = getattr(one, f.name), getattr(blocked, f.name)
+        if isinstance(x, np.ndarray):
+            assert np.array_equal(x, y, equal_nan=True), f.name
+
+
+@pytest.mark.parametrize("n, size, expected", [
+    (10, 4, [(0, 3), (3, 6), (6, 10)]),  # three blocks of nearly equal size
+    (8, 8, [(0, 8)]),  # exactly one block
+    (0, 8, [(0, 0)]),  # no frames: one empty block
+])
+def test_blocks_cover_the_frames(n, size, expected):
+    from jumper.analysis.chunks import blocks
+
+    assert blocks(n, size) == expected

@@ -18,6 +18,11 @@ PARALLEL_MIN = 4_000
 """With several workers, inputs of at least this many frames (and at most CHUNK) are split into one chunk per
 worker; shorter ones are not worth a thread."""
 
+BLOCK = 2048
+"""Frames the per-frame stages (Eq. 15, muscle paths, joint reactions) take at once inside a chunk: their dozens of
+(N, 14, 2) and (N, 9) work arrays then stay in the processor's cache (from ~4000 frames on they do not, and a frame
+costs 1.5-2x more). Frames are independent, so the blocks give the same bits as one pass."""
+
 Progress = Callable[[int, int], None]
 """``progress(frames_done, frames_total)``, called after each chunk is stored."""
 
@@ -29,6 +34,21 @@ def chunk_size(n: int, workers: int = 1) -> int:
     if workers > 1 and n >= PARALLEL_MIN:
         return -(-n // workers)
     return n
+
+
+def blocks(n: int, size: int | None = None) -> list[tuple[int, int]]:
+    """(start, stop) of the fewest blocks of at most ``size`` frames covering 0..N, of equal size to one frame.
+
+    Parameters
+    ----------
+    n : int
+        Number of frames N.
+    size : int, optional
+        Largest block (default :data:`BLOCK`).
+    """
+    count = max(1, -(-n // (size or BLOCK)))
+    edges = [n * k // count for k in range(count + 1)]
+    return list(zip(edges[:-1], edges[1:], strict=True))
 
 
 def check_workers(workers) -> int:

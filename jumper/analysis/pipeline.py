@@ -13,7 +13,7 @@ from numbers import Real
 
 import numpy as np
 
-from jumper.analysis.chunks import Progress, check_workers, chunk_size, run_chunks
+from jumper.analysis.chunks import Progress, blocks, check_workers, chunk_size, run_chunks
 from jumper.analysis.solution import InverseDynamicsSolution
 from jumper.dynamics import determinate
 from jumper.dynamics.muscle_paths import WRAPPINGS
@@ -152,7 +152,9 @@ def solve_frames(model, p, p_ddot, codes, *, formulation="projected", muscles=Tr
     :func:`~jumper.model.vocabulary.support_codes`).
     """
     n = p.shape[0]
-    det = FORMULATIONS[formulation](model, p, p_ddot, codes)  # double support comes back NaN, flagged indeterminate
+    # per-frame stages block by block (cache-sized, the same bits as one pass); double support comes back NaN, flagged
+    # indeterminate
+    det = determinate.join([FORMULATIONS[formulation](model, p[a:b], p_ddot[a:b], codes[a:b]) for a, b in blocks(n)])
     n_mus = len(model.muscles.muscles) if model.muscles is not None else N_MUSCLES
     forces = np.full((n, n_mus), np.nan)
     stresses = np.full((n, n_mus), np.nan)
@@ -173,7 +175,7 @@ def solve_frames(model, p, p_ddot, codes, *, formulation="projected", muscles=Tr
         sel = slice(None) if rows.size == n else rows  # every frame on this leg: views, not gathered copies
         leg = analyze_leg(model, side, det.joint_positions[sel], det.theta[sel],
                           det.joint_torques[sel][:, list(LEG_JOINTS[side])], det.segment_forces[sel],
-                          det.ground_reaction[sel, :2], criterion, wrapping, reserve_weight)
+                          det.ground_reaction[sel, :2], criterion, wrapping, reserve_weight, blocks(rows.size))
         so = leg.optimization
         arms[sel] = leg.geometry.moment_arms
         stresses[sel] = so.sigma

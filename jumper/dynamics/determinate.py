@@ -19,7 +19,7 @@ the split per support code of :class:`~jumper.model.vocabulary.Support`) is the 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 import pinocchio as pin
@@ -65,6 +65,25 @@ class Determinate:
     segment_forces: np.ndarray
     rigid_reactions: np.ndarray | None = None
     indeterminate: np.ndarray | None = None
+
+
+def join(parts: list[Determinate]) -> Determinate:
+    """Return the determinate solution of consecutive blocks of frames as one (each array concatenated over frames).
+
+    A block may carry ``indeterminate=None`` (no double support): it counts as all False once another block has the
+    array.
+    """
+    if len(parts) == 1:
+        return parts[0]
+    joined: dict[str, np.ndarray | None] = {}
+    for f in fields(Determinate):
+        values = [getattr(x, f.name) for x in parts]
+        if all(v is None for v in values):
+            joined[f.name] = None
+        else:
+            joined[f.name] = np.concatenate([np.zeros(len(x.q), dtype=bool) if v is None and f.name == "indeterminate"
+                                             else v for x, v in zip(parts, values, strict=True)])
+    return Determinate(**joined)  # type: ignore[arg-type]  # the optional fields take None
 
 
 def segment_loads(model, p_ddot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

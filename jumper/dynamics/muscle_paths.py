@@ -81,6 +81,16 @@ class MuscleGeometry:
         return out
 
 
+def join_geometries(parts: list) -> MuscleGeometry:
+    """Return the muscle geometry of consecutive blocks of frames as one (every array concatenated over frames)."""
+    if len(parts) == 1:
+        return parts[0]
+    ends = [[(seg, np.concatenate([p.ends[m][e][1] for p in parts]), np.concatenate([p.ends[m][e][2] for p in parts]))
+             for e, (seg, _, _) in enumerate(first)] for m, first in enumerate(parts[0].ends)]
+    return MuscleGeometry(np.concatenate([p.lengths for p in parts]), np.concatenate([p.moment_arms for p in parts]),
+                          ends, np.concatenate([p.wrapped for p in parts]))
+
+
 def _tangent(K, r, A, s, arriving: bool):
     """Tangent point on the circle (K, r) from the external point A, for a path turning with sense s.
 
@@ -144,15 +154,19 @@ def _build_table(model, side: str, wrapping: str) -> dict:
     }
 
 
-def _refuse_inside(muscles, table, inside_origin, inside_insertion) -> None:
-    """Raise for the first muscle (origin before insertion) with a point inside a circle its segment does not carry."""
+def _refuse_inside(muscles, table, inside_origin, inside_insertion, first_frame: int = 0) -> None:
+    """Raise for the first muscle (origin before insertion) with a point inside a circle its segment does not carry.
+
+    Frames are named from ``first_frame`` (the number of the arrays' first row).
+    """
     for k, m in enumerate(table["wraps"]):
         for label, inside, seg in (("origin", inside_origin, table["origin"][m]),
                                    ("insertion", inside_insertion, table["insertion"][m])):
             if seg != table["carrier"][k] and inside[:, k].any():
                 mus = muscles[m]
-                raise JumperError(f"frame {int(np.argmax(inside[:, k]))}: {mus.key} ({mus.name}) {label} lies inside "
-                                  "its wrapping circle on a segment that does not carry the support")
+                frame = first_frame + int(np.argmax(inside[:, k]))
+                raise JumperError(f"frame {frame}: {mus.key} ({mus.name}) {label} lies inside its wrapping circle on a "
+                                  "segment that does not carry the support")
 
 
 def _norm(x, y):
@@ -160,7 +174,7 @@ def _norm(x, y):
     return np.sqrt(x * x + y * y)
 
 
-def leg_muscle_geometry(model, O, theta, side: str, wrapping: str = "always") -> MuscleGeometry:
+def leg_muscle_geometry(model, O, theta, side: str, wrapping: str = "always", first_frame: int = 0) -> MuscleGeometry:
     """Paths, lengths, moment arms and span-end forces of the muscles of the ``side`` leg.
 
     All muscles at once, with x and y in separate (N, 9) arrays (origins A, insertions B) and the wrapping muscles'
@@ -173,6 +187,8 @@ def leg_muscle_geometry(model, O, theta, side: str, wrapping: str = "always") ->
     O : (N, 14, 2) joint positions [m]; theta : (N, 14) segment angles [rad]
     side : "right" or "left"
     wrapping : "always" | "conditional" | "none" (straight lines, for comparison only)
+    first_frame : int
+        The number of the first row, named in errors (a block of a longer series).
     """
     if model.muscles is None:
         raise JumperError(f"{model.urdf_path}: no muscle file (<stem>_muscles.toml); muscle analysis unavailable")
@@ -211,7 +227,7 @@ def leg_muscle_geometry(model, O, theta, side: str, wrapping: str = "always") ->
         # projection of that point, and the tension acts at the tangent point
         in1 = _norm(awx - kx, awy - ky) <= r
         in2 = _norm(bwx - kx, bwy - ky) <= r
-        _refuse_inside(muscles, tab, in1, in2)
+        _refuse_inside(muscles, tab, in1, in2, first_frame)
         tangents = []
         for px, py, inside, arriving in ((awx, awy, in1, True), (bwx, bwy, in2, False)):
             tx, ty, ang = _tangent((kx, ky), r, (px, py), s, arriving=arriving)
