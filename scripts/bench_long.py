@@ -25,6 +25,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _env() -> dict:
+    """Return the children's environment: this clone on the path, unless PYTHONPATH names another tree."""
+    return dict(os.environ, PYTHONPATH=os.environ.get("PYTHONPATH") or str(ROOT))
+
+
 def make_record(path, frames: int) -> Path:
     """Write a SYNTHETIC base-point CSV of ``frames`` frames at 200 Hz, right single support; returns its path."""
     import jumper
@@ -64,7 +69,7 @@ def run_child(cmd, every: float = 0.2) -> tuple[float, float, float, float]:
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            env=dict(os.environ, PYTHONPATH=str(ROOT)))
+                            env=_env())
     pss = 0
     while proc.poll() is None:
         pss = max(pss, _tree_pss(proc.pid))
@@ -94,7 +99,7 @@ def long_trial(frames: int = 1_000_000, repeat: int = 1, record=None, extra=()) 
                      "from scripts.bench_long import run_child; print(*run_child(sys.argv))",
                      sys.executable, "-m", "jumper.cli", "analyze", str(path), "--out", f"{tmp}/out{k}", *extra]
             done = subprocess.run(probe, capture_output=True, text=True, check=True, cwd=ROOT,
-                                  env=dict(os.environ, PYTHONPATH=str(ROOT)))
+                                  env=_env())
             wall, cpu, peak, pss = map(float, done.stdout.split()[-4:])
             rows.append((wall, cpu, peak, pss, load, os.getloadavg()[0]))
     lines = [f"`jumper analyze` of a {frames}-frame SYNTHETIC base-point CSV {' '.join(extra)}",

@@ -16,16 +16,14 @@ wrench on the pelvis: ``extra["residual_pelvis"]`` (N, 3), force [N] and moment 
 Muscles of each loaded leg (both legs in double support), from that leg's torques and its foot's measured force.
 The contract fields (``muscle_forces``, ``moment_arms``, ``joint_reactions``, ...) hold one leg per frame, named in
 ``extra["muscle_leg"]`` (Support.RIGHT / LEFT, FLIGHT where none): the supporting leg, in double support the one
-whose plate carries more vertical force. The other leg of a double-support frame is kept once, in
-``extra["other_leg"]`` ({"muscle_forces" (N, 9) [N], "moment_arms" (N, 3, 9) [m], "joint_reactions" (N, 6) [N]},
-NaN outside those frames; present only when such frames were solved), and each leg's status in
-``muscle_status_<side>`` (N,) Status codes (FLIGHT where the leg carries no load). :func:`leg_values` builds one
-leg's (N, ...) arrays from them on demand (NaN where that leg's muscles were not solved): no per-leg copy of the
-contract is stored (at 10^6 frames the copies were ~0.7 GB). In measured frames ``ground_reaction`` is the sum of the loaded
-feet's measured wrenches with its moment about that leg's P (``contact_point``), ``extra["measured_feet"]`` keeps
-each foot's {side: (N, 3)}, ``extra["kinematic_force"]`` (N, 2) [N] is m (a_C - g), the force the motion needs, and
-``status`` is the worst of the loaded legs' (OK only if every loaded leg's muscles were solved). Files are written
-by :mod:`jumper.output`.
+whose plate carries more vertical force; the other leg of a double-support frame is kept in ``extra["other_leg"]``
+({name: (N, ...)} of :data:`LEG_FIELDS`, NaN elsewhere; only when such frames were solved), each leg's status in
+``muscle_status_<side>`` (N,) (FLIGHT where it carries no load). :func:`leg_values` builds one leg's arrays on
+demand: no per-leg copy of the contract is kept (~0.7 GB at 10^6 frames). In measured frames ``ground_reaction`` is
+the sum of the loaded feet's measured wrenches with its moment about that leg's P (``contact_point``),
+``extra["measured_feet"]`` keeps each foot's {side: (N, 3)}, ``extra["kinematic_force"]`` (N, 2) [N] is m (a_C - g),
+the force the motion needs, and ``status`` is the worst of the loaded legs' (OK only if every loaded leg's muscles
+were solved). Files are written by :mod:`jumper.output`.
 """
 
 from __future__ import annotations
@@ -89,8 +87,7 @@ class RecordingAnalysis:
         With flight calibration: each flight's residual predicted by a fit that left it out
         (:class:`jumper.analysis.defaults.PreparedModel`).
     workers : int
-        The workers the analysis was asked for (``workers`` of :func:`analyze_recording`); with more than one,
-        :func:`jumper.output.recording.write_recording` may write a long record's files in two processes.
+        Workers the analysis was asked for; with more, a long record's files are written by two processes.
     """
 
     solution: InverseDynamicsSolution
@@ -266,10 +263,7 @@ def _inner(t) -> np.ndarray:
 
 def _solve_with_plates(model, p, p_ddot, t, schedule, wrenches, md, torques_from, synthetic, reserve_weight,
                        options) -> tuple[InverseDynamicsSolution, float]:
-    """Solve with plates: determinate where the paper's mode applies, the measured-force mode elsewhere.
-
-    Returns the solution and its mean centre-of-mass height [m] (:func:`_on_pelvis`).
-    """
+    """Solve with plates (the paper's mode where it applies, else measured forces); the mean COM height [m]."""
     measured = schedule != Support.FLIGHT if torques_from == "plates" else schedule == Support.DOUBLE
     sol = inverse_dynamics(model, p, p_ddot, np.where(measured, Support.FLIGHT, schedule).astype(CODE_DTYPE),
                            time=t, synthetic=synthetic, reserve_weight=reserve_weight, **options)
@@ -294,11 +288,9 @@ LEG_FIELDS = ("muscle_forces", "moment_arms", "joint_reactions")
 def leg_values(sol, side: str, name: str, columns=slice(None)) -> np.ndarray:
     """One leg's muscle forces, moment arms or joint reactions over every frame, built on demand (module docstring).
 
-    Rows whose ``extra["muscle_leg"]`` is ``side`` take the contract's values (the supporting leg, or the more
-    loaded one in double support); double-support rows where the other leg holds the contract take
-    ``extra["other_leg"]``; every other row is NaN (that leg's status is ``extra["muscle_status_<side>"]``). Bit
-    for bit the values the static optimization gave, read-only: where the leg holds the contract in every frame,
-    a view of the contract's columns; where it holds nothing, a broadcast NaN (no memory per frame).
+    The contract's rows where ``extra["muscle_leg"]`` is ``side``, ``extra["other_leg"]``'s in double support
+    where the other leg holds the contract, NaN elsewhere; bit for bit, read-only: a view of the contract where
+    the leg holds it in every frame, a broadcast NaN where in none (no memory per frame).
 
     Parameters
     ----------
@@ -333,14 +325,11 @@ def leg_values(sol, side: str, name: str, columns=slice(None)) -> np.ndarray:
 
 
 def _on_pelvis(model, sol) -> tuple[np.ndarray, np.ndarray, float]:
-    """Return the torques and residual with the residual on the pelvis, and the mean centre-of-mass height [m].
+    """Return torques (N, 13) [N m] and residual (N, 3) moved to the pelvis, and the mean centre-of-mass height [m].
 
-    One pass over ``q``: :func:`~jumper.dynamics.measured.residual_on_pelvis` a block of frames at a time. The
-    configuration O (N, 14, 2) and the centres of mass C are recomputed per block of
-    :data:`~jumper.analysis.quality.COM_BLOCK` frames (:meth:`InverseDynamicsSolution.segment_positions`), so the
-    temporaries are bounded (at 10^6 frames the whole O, theta and C were ~0.56 GB); the formulas are per frame,
-    so the torques (N, 13) [N m] and the residual about the lumbar joint (N, 3) are the same, and the height is
-    that of the quality report's own pass (:func:`~jumper.analysis.quality.com_height_sum`), bit for bit.
+    :func:`~jumper.dynamics.measured.residual_on_pelvis` and :func:`~jumper.analysis.quality.com_height_sum` in
+    one pass over q, O and C recomputed per block of :data:`~jumper.analysis.quality.COM_BLOCK` frames (whole,
+    ~0.56 GB at 10^6 frames): per-frame formulas and the quality report's blocks, so the same numbers, bit for bit.
     """
     n = sol.n_frames
     tau, residual, height = np.empty((n, sol.joint_torques.shape[1])), np.empty((n, 3)), 0.0
@@ -352,28 +341,21 @@ def _on_pelvis(model, sol) -> tuple[np.ndarray, np.ndarray, float]:
     return tau, residual, height / n if n else float("nan")
 
 
-def _new_legs(sol) -> None:
-    """Each leg's status (FLIGHT until filled) and the contract's leg per frame (module docstring)."""
-    for side in SIDES:
-        sol.extra[f"muscle_status_{side}"] = np.full(sol.n_frames, Status.FLIGHT, dtype=CODE_DTYPE)
+def _legs_from_contract(sol, measured) -> None:
+    """Set the contract's leg per frame and each leg's status (the contract's where determinate, else FLIGHT)."""
     sol.extra["muscle_leg"] = np.where(np.isin(sol.support, (Support.RIGHT, Support.LEFT)), sol.support,
                                        Support.FLIGHT).astype(CODE_DTYPE)
-
-
-def _legs_from_contract(sol, measured) -> None:
-    """Each leg's status in the determinate single-support frames (not ``measured``): the contract's."""
-    _new_legs(sol)
     for side in SIDES:
+        status = sol.extra[f"muscle_status_{side}"] = np.full(sol.n_frames, Status.FLIGHT, dtype=CODE_DTYPE)
         rows = (sol.support == Support.of_side(side)) & ~measured
-        sol.extra[f"muscle_status_{side}"][rows] = sol.status[rows]
+        status[rows] = sol.status[rows]
 
 
 def _measured_legs(model, sol, p_ddot, measured, schedule, wrenches, reserve_weight, options) -> None:
     """Muscles of each loaded leg in the ``measured`` frames, from the measured-force torques and plates (in place).
 
-    Each leg loaded in a frame gets its own static optimization and joint reactions; the contract fields take the
-    leg that carries more vertical force, ``extra["other_leg"]`` the other one of a double-support frame;
-    ``status`` the worst of the loaded legs'.
+    Each loaded leg gets its own static optimization and joint reactions; the contract takes the leg carrying more
+    vertical force, ``extra["other_leg"]`` the other of a double-support frame; ``status`` the loaded legs' worst.
     """
     rows_all = np.flatnonzero(measured)
     if rows_all.size == 0:

@@ -133,8 +133,7 @@ def result_table(sol) -> list[Column]:
                                                 ("moment", "N m", "moment about +Z at the lumbar joint"))):
             cols.append(Column(f"residual_pelvis_{name}", unit, f"residual external wrench on the pelvis: {what}",
                                np.asarray(pelvis)[:, k], group="residual"))
-    sides = SIDES if "muscle_leg" in sol.extra else ()  # recordings: each leg's own muscles (both in double support)
-    for side in sides:
+    for side in SIDES if "muscle_leg" in sol.extra else ():  # recordings: each leg's muscles (both in double support)
         for k, name in enumerate(names):
             cols.append(Column(f"{side}_{name}", "N", f"{side} leg's {name[:-6].replace('_', ' ')} force (NaN where "
                                "that leg's muscles were not solved)", leg_values(sol, side, "muscle_forces", k),
@@ -173,10 +172,9 @@ def _csv_fields(column: Column, rows: slice, cache: dict) -> list[str]:
     if column.kind == "flag":
         return ["true" if v else "false" for v in values.tolist()]
     if column.kind in ("support", "status"):
-        codes = np.unique(values)
-        text = dict(zip(codes.tolist(), labels(codes, Support if column.kind == "support" else Status).tolist(),
-                        strict=True))
-        quoted = {code: _quoted(label) for code, label in text.items()}
+        codes = np.unique(values)  # each label quoted once per block
+        text = labels(codes, Support if column.kind == "support" else Status).tolist()
+        quoted = {code: _quoted(label) for code, label in zip(codes.tolist(), text, strict=True)}
         return [quoted[v] for v in values.tolist()]
     return number_fields(values, FORMAT, cache)
 
@@ -202,12 +200,10 @@ def _sto_table(sol, cols: list[Column]) -> list[Column]:
 def _sto_plan(sol, cols: list[Column]) -> list[tuple[str, int | str]]:
     """Return how each column of :func:`_sto_table` gets its text from the CSV's columns ``cols``.
 
-    ("csv", i): the text of CSV column i (numbers, zero-filled by group); ("negated", i): that of -column i, the
-    torque of a hinge whose moment is its negative ("-" before the text of x, then "--" taken out of the line:
-    printf writes the sign, then the digits of |x|, for 0 / -0 and inf too; an empty field is never written,
-    its group is 0 there); ("code", i): a code or flag as a number; ("valid", group): a validity flag. A
-    non-finite value outside the groups (OpenSim's Storage stops reading there) is refused with its frame and
-    column.
+    ("csv", i): CSV column i's text; ("negated", i): that of -column i, a hinge torque whose moment is its negative
+    ("-" before x's text, "--" then taken out: printf writes the sign, then the digits of |x|, for 0, -0 and inf
+    too); ("code", i): a code or flag as a number; ("valid", group). A non-finite value outside the groups
+    (OpenSim's Storage stops reading there) is refused with its frame and column.
     """
     index = {c.name: i for i, c in enumerate(cols)}
     moments = {f"{name}_moment": (index[hinge.moment_column], hinge.sign) for name, hinge in
@@ -252,13 +248,9 @@ def _sto_fields(cols, plan, rows: slice, csv: list[list[str]]) -> list[list[str]
             continue
         fields = csv[i] if how == "csv" else list(map("-".__add__, csv[i]))  # "--" is taken out of the line later
         group = cols[i].group
-        if group is not None and not valid[group].all():
-            if not valid[group].any():
-                fields = ["0"] * len(fields)
-            else:
-                fields = list(fields)
-                for k in np.flatnonzero(~valid[group]).tolist():
-                    fields[k] = "0"
+        if group is not None and not valid[group].all():  # the group written 0 where its flag is 0
+            ok = valid[group]
+            fields = [f if v else "0" for f, v in zip(fields, ok.tolist(), strict=True)] if ok.any() else ["0"] * len(ok)
         out.append(fields)
     return out
 
@@ -269,35 +261,25 @@ def _sto_comment(sol) -> str:
     return f"{SYNTHETIC_NOTE}; {rule}" if sol.synthetic else rule
 
 
-def _sto_header(sol, path: Path, names: list[str]) -> str:
-    """Return the storage header of :func:`jumper.recordings.writers.write_storage` (version 1) and the names."""
-    return (f"{path.stem}\nversion=1\nnRows={sol.n_frames}\nnColumns={len(names)}\ninDegrees=no\n"
-            f"comment={_sto_comment(sol)}\nendheader\n" + "\t".join(names) + "\n")
-
-
 def _write_tables(sol, csv_path: Path | None, sto_path: Path | None) -> None:
     """Write results.csv and / or results.sto from one formatting of each number, ``_BLOCK`` rows at a time.
 
-    Each distinct block of numbers is formatted once (:func:`jumper.recordings.writers.number_fields`) and that
-    text is written to both files: the STO's numbers are the CSV's where their group is computed, "0" elsewhere,
-    and its +Z torques the text of the anatomical moments with the sign toggled where M = -tau. Every line is
-    the one the separate writers wrote; only a block of text is held at a time. The CSV's sidecar is written
-    after the CSV.
+    Each distinct block of numbers is formatted once (:func:`jumper.recordings.writers.number_fields`) for both
+    files: the STO's numbers are the CSV's text ("0" where the group is not computed), its torques the moments'.
     """
     cols = result_table(sol)
-    plan = _sto_plan(sol, cols) if sto_path is not None else []
-    names = [c.name for c in _sto_table(sol, cols)] if sto_path is not None else []
+    plan, names = (_sto_plan(sol, cols), [c.name for c in _sto_table(sol, cols)]) if sto_path is not None else ([], [])
     with contextlib.ExitStack() as files:
         csv_fh = files.enter_context(atomic_open(csv_path, newline="")) if csv_path is not None else None
         sto_fh = files.enter_context(atomic_open(sto_path)) if sto_path is not None else None
         if csv_fh is not None:
             csv_fh.write(",".join(c.name for c in cols) + "\n")
-        if sto_fh is not None and sto_path is not None:
-            sto_fh.write(_sto_header(sol, sto_path, names))
+        if sto_fh is not None and sto_path is not None:  # the header of writers.write_storage (version 1)
+            sto_fh.write(f"{sto_path.stem}\nversion=1\nnRows={sol.n_frames}\nnColumns={len(names)}\ninDegrees=no\n"
+                         f"comment={_sto_comment(sol)}\nendheader\n" + "\t".join(names) + "\n")
         for start in range(0, sol.n_frames, _BLOCK):
             rows, cache = slice(start, min(start + _BLOCK, sol.n_frames)), dict[tuple, list]()
-            fields = [_csv_fields(c, rows, cache) if (csv_fh is not None or c.kind == "number") else []
-                      for c in cols]
+            fields = [_csv_fields(c, rows, cache) if csv_fh is not None or c.kind == "number" else [] for c in cols]
             if csv_fh is not None:
                 csv_fh.write("\n".join(map(",".join, zip(*fields, strict=True))) + "\n")
             if sto_fh is not None:  # a negated field "-" + "-x" is x: printf writes the sign, then the digits of |x|
@@ -348,9 +330,8 @@ def write_results_sto(sol, path) -> Path:
 def write_results_tables(sol, csv_path, sto_path) -> tuple[Path, Path]:
     """Write results.csv (with its sidecar) and results.sto in one pass: each number formatted once for both.
 
-    The files are those of :func:`write_results_csv` and :func:`write_results_sto`, byte for byte; at 10^6
-    frames the pass costs about what the CSV alone did (docs/benchmarks.md). A non-finite value the STO cannot
-    hold is refused before either file is written.
+    The files of :func:`write_results_csv` and :func:`write_results_sto`, byte for byte, for about the cost of
+    the CSV alone; a value the STO cannot hold is refused before either file is written.
 
     Parameters
     ----------
