@@ -167,8 +167,13 @@ def test_cubic_zero_frames():
     assert out.sigma.shape == (0, 9) and out.status.shape == (0,) and out.iterations.shape == (0,)
 
 
-@pytest.mark.parametrize("formulation", ["projected", "full"])  # Eq. 15; Eq. 13 with the rigid reactions
-def test_blocks_give_the_bits_of_one_pass(formulation, monkeypatch):
+@pytest.mark.parametrize("formulation, options", [
+    ("projected", {}),  # Eq. 15, the default
+    ("full", {}),  # Eq. 13 with the rigid reactions
+    ("projected", {"reserve_weight": 1e-3}),  # reserve torques: one more result array
+    ("projected", {"muscles": False}),  # no leg solved: every muscle result NaN
+])
+def test_blocks_give_the_bits_of_one_pass(formulation, options, monkeypatch):
     """The per-frame stages run block by block (cache-sized): every output equals one pass over all frames."""
     from dataclasses import fields
 
@@ -183,14 +188,18 @@ def test_blocks_give_the_bits_of_one_pass(formulation, monkeypatch):
     _, p_ddot = rigid_velocity_acceleration(model, q, v, a)
     # every kind of frame, in runs that straddle the block edges: stance on either leg, flight, double support
     support = np.array(["right"] * 100 + ["flight"] * 30 + ["left"] * 50 + ["double"] * 20 + ["right"] * 40)
-    one = jumper.inverse_dynamics(model, p, p_ddot, support, formulation=formulation)
+    one = jumper.inverse_dynamics(model, p, p_ddot, support, formulation=formulation, **options)
     monkeypatch.setattr(chunks, "BLOCK", 37)
     assert len(chunks.blocks(len(p))) == 7
-    blocked = jumper.inverse_dynamics(model, p, p_ddot, support, formulation=formulation)
+    blocked = jumper.inverse_dynamics(model, p, p_ddot, support, formulation=formulation, **options)
+    right = jumper.inverse_dynamics(model, p[:100], p_ddot[:100], "right", formulation=formulation, **options)
     for f in fields(one):
         x, y = getattr(one, f.name), getattr(blocked, f.name)
         if isinstance(x, np.ndarray):
             assert np.array_equal(x, y, equal_nan=True), f.name
+            # a leg that carries every frame hands its own arrays over: the same as the frames of a mixed record
+            assert np.array_equal(getattr(right, f.name), x[:100], equal_nan=True), f.name
+    assert (one.reserve_torques is None) == ("reserve_weight" not in options)
 
 
 @pytest.mark.parametrize("n, size, expected", [

@@ -156,12 +156,10 @@ def solve_frames(model, p, p_ddot, codes, *, formulation="projected", muscles=Tr
     # indeterminate
     det = determinate.join([FORMULATIONS[formulation](model, p[a:b], p_ddot[a:b], codes[a:b]) for a, b in blocks(n)])
     n_mus = len(model.muscles.muscles) if model.muscles is not None else N_MUSCLES
-    forces = np.full((n, n_mus), np.nan)
-    stresses = np.full((n, n_mus), np.nan)
-    arms = np.full((n, 3, n_mus), np.nan)
-    reactions = np.full((n, 6), np.nan)
-    reserve = np.full((n, 3), np.nan) if reserve_weight is not None else None
-    optimality = np.full((n, 2), np.nan)
+    widths = {"forces": (n_mus,), "stresses": (n_mus,), "arms": (3, n_mus), "reactions": (6,), "optimality": (2,)}
+    if reserve_weight is not None:
+        widths["reserve"] = (3,)
+    out: dict[str, np.ndarray] = {}  # (N, ...) results, NaN where no leg was solved
     status = np.full(n, Status.OK, dtype=CODE_DTYPE)
     status[codes == Support.FLIGHT] = Status.FLIGHT
     do_muscles = muscles and model.muscles is not None
@@ -177,22 +175,31 @@ def solve_frames(model, p, p_ddot, codes, *, formulation="projected", muscles=Tr
                           det.joint_torques[sel][:, list(LEG_JOINTS[side])], det.segment_forces[sel],
                           det.ground_reaction[sel, :2], criterion, wrapping, reserve_weight, blocks(rows.size))
         so = leg.optimization
-        arms[sel] = leg.geometry.moment_arms
-        stresses[sel] = so.sigma
-        forces[sel] = leg.forces
         status[sel] = so.status
-        optimality[sel, 0], optimality[sel, 1] = so.primal_residual, so.dual_residual
-        if reserve is not None:
-            reserve[sel] = so.reserve
-        reactions[sel] = leg.reactions
+        values = {"forces": leg.forces, "stresses": so.sigma, "arms": leg.geometry.moment_arms,
+                  "reactions": leg.reactions, "optimality": np.column_stack((so.primal_residual, so.dual_residual))}
+        if reserve_weight is not None:
+            values["reserve"] = so.reserve
+        if rows.size == n:  # the one leg of every frame: its arrays are the results
+            out.update(values)
+            continue
+        for name, value in values.items():
+            if name not in out:
+                out[name] = np.full((n, *widths[name]), np.nan)
+            out[name][rows] = value
+    for name, width in widths.items():
+        if name not in out:
+            out[name] = np.full((n, *width), np.nan)
     if det.indeterminate is not None:
         status[det.indeterminate] = Status.INDETERMINATE
     return InverseDynamicsSolution(
         model=model, support=codes.astype(CODE_DTYPE), ground_reaction=det.ground_reaction, residual=det.residual,
-        joint_torques=det.joint_torques, muscle_forces=forces, moment_arms=arms, joint_reactions=reactions,
+        joint_torques=det.joint_torques, muscle_forces=out["forces"], moment_arms=out["arms"],
+        joint_reactions=out["reactions"],
         status=status, contact_point=det.contact_point, q=det.q, constraint_violation=det.constraint_violation,
         time=None if time is None else np.asarray(time, dtype=float), rigid_reactions=det.rigid_reactions,
-        muscle_stresses=stresses, reserve_torques=reserve, optimality=optimality, formulation=formulation,
+        muscle_stresses=out["stresses"], reserve_torques=out.get("reserve"), optimality=out["optimality"],
+        formulation=formulation,
         synthetic=synthetic,
     )
 
