@@ -108,6 +108,8 @@ _HEADER = "time,a_x,a_y,support\n"
     (["0.0,1,2,right\n", "\n", "0.02,1,2,right,0.03,1,2,right\n"], "line 3 has 1 fields, expected 4"),
     # a line short of its label and one with an extra field: it ends in a number, so line 2 is named
     (["0.0,1,2\n", "0.01,1,2,right,left\n"], "line 2 has 3 fields, expected 4"),
+    # every line one field too many: the parser sees the same count throughout, the row width names line 2
+    (["0.0,1,2,3,right\n", "0.01,1,2,3,right\n"], "line 2 has 5 fields, expected 4"),
     # a label that is not one: the fields are right, the label check names it
     (["0.0,1,2,right\n", "0.01,1,2,Right\n"], "line 3, column 4 \\(support\\): unknown support label 'Right'"),
 ])

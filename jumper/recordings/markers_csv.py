@@ -119,15 +119,19 @@ BLOCK = 50_000
 def _check_block(path, block, first_line, n_fields, n_numeric, blocks, support, has_support) -> None:
     """Parse one block of data lines into ``blocks`` (and labels into ``support``), naming the first bad line.
 
-    Field counts are checked per line only when the block could hold a bad one: its commas must total
-    (n_fields - 1) per line, numpy's parser must give one row per line (it fails on a line with fewer numeric fields
-    and skips blank ones) and, with a support column, every last field must be a label (a line short of its label
-    ends in a number). Together these leave no line with another count, so a good block costs no loop per line.
+    With a support column each line is split at its last comma first (numbers, label). Field counts are checked per
+    line only when the block could hold a bad one: numpy's parser, given no column selection, refuses a line whose
+    count differs from the first line's, and the parsed block must be one row of ``n_numeric`` numbers per line (it
+    skips blank lines); a line short of its label ends in a number, which is no label. Together these leave no line
+    with another count, so a good block costs no loop per line.
     """
-    if "".join(block).count(",") != (n_fields - 1) * len(block):
-        _check_counts(path, block, first_line, n_fields)
+    numbers = block
+    if has_support:
+        parts = list(map(str.rpartition, block, repeat(",")))
+        numbers = list(map(itemgetter(0), parts))
+        labels = list(map(str.strip, map(itemgetter(2), parts)))
     try:  # numpy's C parser; the loop below only names a bad line
-        arr = np.loadtxt(block, delimiter=",", usecols=range(n_numeric), ndmin=2)
+        arr = np.loadtxt(numbers, delimiter=",", ndmin=2)
     except ValueError:
         _check_counts(path, block, first_line, n_fields)
         for k, line in enumerate(block):
@@ -137,13 +141,10 @@ def _check_block(path, block, first_line, n_fields, n_numeric, blocks, support, 
             except ValueError:
                 raise JumperError(f"{path}: line {first_line + k}: not a number in {row!r}") from None
         raise
-    if len(arr) != len(block):
+    if arr.shape != (len(block), n_numeric) or (has_support and not set(labels) <= set(SUPPORT_LABELS)):
         _check_counts(path, block, first_line, n_fields)
     blocks.append(arr)
     if has_support:
-        labels = list(map(str.strip, map(itemgetter(2), map(str.rpartition, block, repeat(",")))))  # last field
-        if not set(labels) <= set(SUPPORT_LABELS):
-            _check_counts(path, block, first_line, n_fields)
         support.extend(labels)
 
 
