@@ -97,7 +97,8 @@ def read_markers_csv(path) -> tuple[np.ndarray, dict, np.ndarray | None, str]:
         k = next(k for k, label in enumerate(support) if label not in SUPPORT_LABELS)
         raise JumperError(f"{path}: line {data_line + k}, column {len(header)} (support): unknown support label "
                           f"{support[k]!r} (one of {', '.join(SUPPORT_LABELS)}, as written)")
-    labels = np.array(support) if has_support else None
+    # the dtype numpy would infer (the longest label), given: inferring it costs ~0.1 us per row
+    labels = np.array(support, dtype=f"<U{max(map(len, set(support)), default=1)}") if has_support else None
     points = {coords[2 * i][:-2]: arr[:, 1 + 2 * i : 3 + 2 * i] for i in range(len(coords) // 2)}
     return t, points, labels, comment
 
