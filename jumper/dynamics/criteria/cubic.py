@@ -186,7 +186,10 @@ _PAIRS3 = _pairs(3)
 def _pair_products(H):
     """H_i * H_j (N, p, m) for the p = k (k + 1) / 2 pairs i <= j of rows of H (N, k, m), row-major order."""
     i, j, _ = _PAIRS3 if H.shape[1] == 3 else _pairs(H.shape[1])
-    return H[:, i] * H[:, j]
+    out = np.empty((H.shape[0], len(i), H.shape[2]))
+    for p, (a, b) in enumerate(zip(i, j, strict=True)):
+        np.multiply(H[:, a], H[:, b], out=out[:, p])  # row pairs of H, without gathering copies of it
+    return out
 
 
 def _curvature(P, w):
