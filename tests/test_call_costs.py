@@ -137,6 +137,11 @@ def test_muscle_table_is_built_once_per_muscle_set():
     assert table is not first and all(np.array_equal(table[k], first[k]) for k in first)
     with pytest.raises(ValueError, match="read-only"):
         first["radius"][0] = 1.0  # shared by every call
+    for _ in range(100):  # many sets come and go: the cache keeps only the living ones
+        _muscle_table(SimpleNamespace(muscles=dataclasses.replace(model.muscles)), "right", "always")
+    from jumper.dynamics.muscle_paths import _TABLES
+
+    assert len(_TABLES) <= 65
 
 
 @pytest.mark.parametrize("shape", [

@@ -111,7 +111,7 @@ def _tangent(K, r, A, s, arriving: bool):
 
 _TABLES: dict = {}
 """(id of a muscle set, side, wrapping) -> (weak reference to the set, its table): :func:`_muscle_table` is built once
-per (immutable) muscle set, side and wrapping; an entry whose set is gone is replaced."""
+per (immutable) muscle set, side and wrapping; entries whose set is gone are replaced, and dropped once there are 64."""
 
 
 def _muscle_table(model, side: str, wrapping: str) -> dict:
@@ -127,6 +127,10 @@ def _muscle_table(model, side: str, wrapping: str) -> dict:
     table = _build_table(model, side, wrapping)
     for arr in table.values():
         arr.setflags(write=False)
+    if len(_TABLES) >= 64:  # forget the tables of sets that are gone (many models in one process)
+        for old, (ref, _) in list(_TABLES.items()):
+            if ref() is None:
+                _TABLES.pop(old, None)
     _TABLES[key] = (weakref.ref(model.muscles), table)
     return table
 
