@@ -342,14 +342,17 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
         grad = ba - _matvec(Ha, sa)
         if c is not None:
             grad -= mua / (2 * c)
-        keep = (_max_last(np.abs(grad)) > tol * sc) & alive
+        keep = _max_last(np.abs(grad)) > tol * sc
+        if not every:
+            keep &= alive
         if c is None:
             # Farkas certificate: mu^T b > max over the box of mu^T H sigma proves that no stress can do it
             reach = np.maximum(lo * wa, hi * wa).sum(axis=1)
             proof = keep & (mba - reach > 1e-9 * _max_last(np.abs(mua)) * sc)
-            certified[idx[proof]] = True
-            keep &= ~proof
-        gone = alive & ~keep
+            if proof.any():
+                certified[idx[proof]] = True
+                keep ^= proof  # proof is within keep: keep & ~proof
+        gone = ~keep if every else alive & ~keep
         left = gone.any()
         if left:
             s[idx[gone]], mu[idx[gone]], iterations[idx[gone]] = sa[gone], mua[gone], it
@@ -369,7 +372,7 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
         hess = _curvature(Pa, np.where(free, inv, 0.0))
         if c is not None:
             hess[:, diagonal] += 1.0 / (2 * c)
-        tr = _sum_last(hess[:, diagonal]) / k
+        tr = (hess[:, 0] + hess[:, 3] + hess[:, 5] if k == 3 else hess[:, diagonal].sum(axis=1)) / k  # (a + d) + f
         factors, det = _factor(hess, k)
         weak = det <= 1e-9 * tr**k
         if weak.any():
