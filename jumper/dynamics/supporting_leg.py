@@ -27,20 +27,16 @@ def analyze_leg(model, side, O, theta, torques, F_seg, ground_force, criterion="
     """Distribute the leg's hip, knee, ankle ``torques`` (N, 3) into muscle forces and compute the reactions.
 
     Reactions are NaN in frames whose optimization status is not ``Status.OK`` (flagged, never filled in).
+    ``model`` carries the muscle set, ``side`` is "right" or "left", ``torques`` (N, 3) are tau'' [N m];
+    ``criterion``, ``wrapping`` and ``reserve_weight`` are those of
+    :func:`jumper.dynamics.static_optimization.static_optimization` and
+    :func:`jumper.dynamics.muscle_paths.leg_muscle_geometry`.
 
     Parameters
     ----------
-    model : JumperModel
-        With its muscle set.
-    side : str
-        "right" or "left".
     O, theta : (N, 14, 2) joint positions [m], (N, 14) segment angles [rad]
-    torques : (N, 3) hip, knee, ankle torques tau'' [N m]
     F_seg : (N, 14, 2) inertial-minus-gravity segment forces [N]
     ground_force : (N, 2) ground force on the ``side`` foot [N]
-    criterion, wrapping, reserve_weight
-        As in :func:`jumper.dynamics.static_optimization.static_optimization` and
-        :func:`jumper.dynamics.muscle_paths.leg_muscle_geometry`.
     blocks : list of (start, stop), optional
         Consecutive blocks of frames covering 0..N for the paths and the reactions (kept in cache; the frames are
         independent, so the result is that of one pass); the static optimization takes all frames at once (its
