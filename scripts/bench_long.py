@@ -68,8 +68,8 @@ def run_child(cmd, every: float = 0.2) -> tuple[float, float, float, float]:
     """
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            env=_env())
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=_env(),
+                            cwd=tempfile.gettempdir())  # not the clone: ``-m`` puts the working folder first
     pss = 0
     while proc.poll() is None:
         pss = max(pss, _tree_pss(proc.pid))

@@ -14,6 +14,8 @@ refuses a folder that holds anything but a jumper result, or an input of the run
 
 from __future__ import annotations
 
+import ctypes
+import gc
 import json
 import multiprocessing
 import shutil
@@ -198,6 +200,17 @@ def _child(send, analysis: RecordingAnalysis, stage: Path) -> None:
         send.close()
 
 
+def _release_free_memory() -> None:
+    """Give the heap's free pages back to the system (glibc ``malloc_trim``; elsewhere nothing) before a fork.
+
+    Pages the analysis freed but the allocator kept would be shared with the child and then copied as soon as
+    this process reuses them for the tables: at 10^6 frames that made the two processes ~0.1-0.3 GB larger.
+    """
+    trim = getattr(ctypes.CDLL(None), "malloc_trim", None)
+    if trim is not None:
+        trim(0)
+
+
 def _with_second_process(analysis: RecordingAnalysis, stage: Path, out: Path) -> None:
     """results.csv and .sto here while a forked process writes the other files (it shares the solution's memory).
 
@@ -208,7 +221,12 @@ def _with_second_process(analysis: RecordingAnalysis, stage: Path, out: Path) ->
     context = multiprocessing.get_context("fork")
     receive, send = context.Pipe(duplex=False)
     child = context.Process(target=_child, args=(send, analysis, stage), daemon=True)
-    child.start()
+    _release_free_memory()
+    gc.freeze()  # the child's collector then leaves the parent's objects (and their pages) untouched
+    try:
+        child.start()
+    finally:
+        gc.unfreeze()
     send.close()
     try:
         write_results_tables(sol, stage / "results.csv", stage / "results.sto")
