@@ -309,3 +309,23 @@ def test_rebuild_for_another_file_of_the_same_subject(model, data, tmp_path):
     again = rebuild(load_model(other), 100.0)
     assert np.abs(again["q"] - data["q"]).max() < 1e-9  # round-off of the construction (files carry 17 digits)
     assert np.abs(again["truth_ground_reaction"] - data["truth_ground_reaction"]).max() < 1e-6 * model.weight
+
+
+@pytest.mark.parametrize(
+    ("options", "why"),
+    [
+        ({}, "the paper's 10 Hz for the files and panels"),
+        ({"cutoff": 20.0}, "the files at the checks' own cut-off: the same pass/fail analysis"),
+        ({"reserve_weight": 0.1}, "reserves in the files' analysis; the checks' static optimization has none"),
+    ],
+)
+def test_the_run_judges_the_same_analysis_whatever_the_files_show(model, checks, options, why):
+    from jumper.output.triple_jump import summary_markdown
+    from jumper.synthesis.run import run_triple_jump
+
+    run = run_triple_jump(model, phases=("hop",), **options)
+    assert run.settings["check_cutoff"] == 20.0, why
+    assert {c["check"]: (c["value"], c.get("at_10hz")) for c in run.checks} == {
+        k: (c["value"], c.get("at_10hz")) for k, c in checks.items()}, why
+    text = summary_markdown(run)
+    assert "analysis that passes or fails runs at 20 Hz" in text and "| at 10 Hz (paper's cut-off) |" in text
