@@ -11,7 +11,7 @@ repetition, so a change of the machine's load between repetitions does not enter
 trials, the table, the group curves and figures, and shutting down; on the workers the CPU time of their start
 (imports) and, per trial, of the analysis and of each file of the result.
 
-Usage: python scripts/bench_batch.py [--repeat 3] [--workers 1 2] [--profile] [--manifest FILE]
+Usage: python scripts/bench_batch.py [--repeat 3] [--workers 1 2] [--spawn] [--profile] [--manifest FILE]
 """
 
 from __future__ import annotations
@@ -63,7 +63,13 @@ def analyze_commands(manifest: Path, out: Path) -> list[list[str]]:
     return commands
 
 
-def batch_bench(repeat: int = 3, workers: tuple[int, ...] = (1, 2), manifest: Path = MANIFEST) -> str:
+_SPAWNED = ("import sys, jumper.output.batch as b; b.CLUSTER_CONFIG['distributed.worker.multiprocessing-method'] = "
+            "'spawn'; from jumper.cli import main; sys.exit(main(sys.argv[1:]))")
+"""``jumper batch`` with its workers spawned (Dask's default start) instead of forked, for the comparison."""
+
+
+def batch_bench(repeat: int = 3, workers: tuple[int, ...] = (1, 2), manifest: Path = MANIFEST,
+                spawn: bool = False) -> str:
     """Return a markdown table: cold ``jumper analyze`` per trial against ``jumper batch`` with each worker count.
 
     Parameters
@@ -74,9 +80,12 @@ def batch_bench(repeat: int = 3, workers: tuple[int, ...] = (1, 2), manifest: Pa
         Worker counts of the LocalCluster.
     manifest : pathlib.Path
         The manifest (default: examples/shared_trials.toml).
+    spawn : bool
+        Also run the batch with spawned workers (Dask's default start method) at each worker count.
     """
     load = os.getloadavg()
-    rows: dict[str, list[tuple[float, float]]] = {name: [] for name in ("analyze", *(f"batch{w}" for w in workers))}
+    runs_of = ["analyze", *(f"batch{w}" for w in workers), *(f"spawn{w}" for w in workers if spawn)]
+    rows: dict[str, list[tuple[float, float]]] = {name: [] for name in runs_of}
     py = sys.executable
     _child([py, "-c", "import jumper.cli"])  # bytecode written once
     for _ in range(repeat):
@@ -84,8 +93,10 @@ def batch_bench(repeat: int = 3, workers: tuple[int, ...] = (1, 2), manifest: Pa
             runs = [_child(cmd) for cmd in analyze_commands(manifest, Path(tmp) / "analyze")]
             rows["analyze"].append((sum(r[0] for r in runs), sum(r[1] for r in runs)))
             for w in workers:
-                rows[f"batch{w}"].append(_child([py, "-m", "jumper.cli", "batch", str(manifest), "--out",
-                                                 str(Path(tmp) / f"batch{w}"), "--workers", str(w)]))
+                for name, start in (("batch", ["-m", "jumper.cli"]), ("spawn", ["-c", _SPAWNED])):
+                    if f"{name}{w}" in rows:
+                        rows[f"{name}{w}"].append(_child([py, *start, "batch", str(manifest), "--out",
+                                                          str(Path(tmp) / f"{name}{w}"), "--workers", str(w)]))
 
     def spread(xs: list[float], unit: str = " s") -> str:
         return f"{statistics.median(xs):.2f}{unit} ({min(xs):.2f}-{max(xs):.2f})"
@@ -96,9 +107,10 @@ def batch_bench(repeat: int = 3, workers: tuple[int, ...] = (1, 2), manifest: Pa
              "| run | wall | CPU (user + sys) | analyze / batch, wall | analyze / batch, CPU |", "|---|---|---|---|---|",
              f"| {n} x `jumper analyze`, one cold process each | {spread([r[0] for r in rows['analyze']])} | "
              f"{spread([r[1] for r in rows['analyze']])} | | |"]
-    for w in workers:
-        mine = rows[f"batch{w}"]
-        lines.append(f"| `jumper batch`, {w} worker(s) | {spread([r[0] for r in mine])} | {spread([r[1] for r in mine])}"
+    for name, w in [(n, w) for n in ("batch", "spawn") for w in workers if f"{n}{w}" in rows]:
+        mine = rows[f"{name}{w}"]
+        what = "" if name == "batch" else ", workers spawned (Dask's default)"
+        lines.append(f"| `jumper batch`, {w} worker(s){what} | {spread([r[0] for r in mine])} | {spread([r[1] for r in mine])}"
                      f" | {spread([a[0] / b[0] for a, b in zip(rows['analyze'], mine, strict=True)], 'x')}"
                      f" | {spread([a[1] / b[1] for a, b in zip(rows['analyze'], mine, strict=True)], 'x')} |")
     if len(workers) > 1:
@@ -221,12 +233,13 @@ def main(argv=None) -> None:
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--manifest", type=Path, default=MANIFEST)
     parser.add_argument("--profile", action="store_true", help="the stage profile instead of the comparison")
+    parser.add_argument("--spawn", action="store_true", help="also the batch with spawned workers")
     args = parser.parse_args(argv)
     if args.profile:
         for w in args.workers:
             print(stage_profile(w, args.manifest), "\n", flush=True)
     else:
-        print(batch_bench(args.repeat, tuple(args.workers), args.manifest))
+        print(batch_bench(args.repeat, tuple(args.workers), args.manifest, args.spawn))
 
 
 if __name__ == "__main__":
