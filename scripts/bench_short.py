@@ -29,10 +29,6 @@ DJ1 = Path(os.environ.get("JUMPER_SHARED", ROOT.parent / "shared")) / "data" / "
 MAPPING = ROOT / "jumper" / "models" / "mappings" / "opencap_subject4.toml"
 
 
-def _cpu() -> float:
-    return time.process_time()
-
-
 def _bench_csv(model, n, folder):
     from jumper.export.peers import smooth_single_support
     from jumper.recordings.markers_csv import write_markers_csv
@@ -44,8 +40,8 @@ def _bench_csv(model, n, folder):
     return path, q, v, a
 
 
-def short_record(sizes=(200, 1000), repeat=30, inner=5):
-    """Ratios whole analysis / ``rnea`` loop in CPU time, medians (min-max) over ``repeat`` interleaved rounds.
+def short_record(sizes=(200, 1000), repeat=30, inner=5, clock="cpu"):
+    """Ratios whole analysis / ``rnea`` loop, medians (min-max) over ``repeat`` interleaved rounds.
 
     Parameters
     ----------
@@ -54,7 +50,10 @@ def short_record(sizes=(200, 1000), repeat=30, inner=5):
     repeat : int
         Interleaved rounds per size.
     inner : int
-        Calls per round and per side (CPU clocks tick coarsely: a round times ``inner`` calls).
+        Calls per round and per side.
+    clock : str
+        "cpu" (user + sys of this process, ``time.process_time``: what a shared machine's load disturbs least) or
+        "wall" (``time.perf_counter``, as scripts/bench.py --fast-trial).
 
     Returns
     -------
@@ -70,8 +69,10 @@ def short_record(sizes=(200, 1000), repeat=30, inner=5):
     model = jumper.load_model()
     pm = model.pin_model
     data = pm.createData()
-    rows = [f"load average {os.getloadavg()[0]:.1f}; CPU time (user+sys), medians (min-max) of {repeat} rounds of "
-            f"{inner} calls", "", "| frames | analysis [ms] | rnea loop [ms] | ratio |", "|---:|---:|---:|---:|"]
+    tick = time.process_time if clock == "cpu" else time.perf_counter
+    rows = [f"load average {os.getloadavg()[0]:.1f}; {'CPU time (user+sys)' if clock == 'cpu' else 'wall time'}, "
+            f"medians (min-max) of {repeat} rounds of {inner} calls", "",
+            "| frames | analysis [ms] | rnea loop [ms] | ratio |", "|---:|---:|---:|---:|"]
     with tempfile.TemporaryDirectory() as tmp:
         for n in sizes:
             path, q, v, a = _bench_csv(model, n, tmp)
@@ -79,15 +80,15 @@ def short_record(sizes=(200, 1000), repeat=30, inner=5):
             analyze_points(model, tt, points, support, synthetic=True)  # warm
             ana, base = [], []
             for _ in range(repeat):
-                t0 = _cpu()
+                t0 = tick()
                 for _ in range(inner):
                     for k in range(n):
                         pin.rnea(pm, data, q[k], v[k], a[k])
-                t1 = _cpu()
+                t1 = tick()
                 for _ in range(inner):
                     tt, points, support, _ = read_markers_csv(path)
                     analyze_points(model, tt, points, support, synthetic=True)
-                t2 = _cpu()
+                t2 = tick()
                 base.append((t1 - t0) / inner)
                 ana.append((t2 - t1) / inner)
             ratios = [x / y for x, y in zip(ana, base, strict=True)]
@@ -230,6 +231,7 @@ def main(argv=None):
     parser.add_argument("--stages", action="store_true", help="per-stage times of a 200-frame call")
     parser.add_argument("--repeat", type=int, default=30)
     parser.add_argument("--sizes", type=int, nargs="+", default=[200, 1000], help="frame counts")
+    parser.add_argument("--wall", action="store_true", help="wall time instead of CPU time")
     args = parser.parse_args(argv)
     if args.save:
         np.savez(args.save, **outputs())
@@ -246,7 +248,7 @@ def main(argv=None):
         for name, ms in stages().items():
             print(f"{name}: {ms:.3f} ms")
         return 0
-    print("\n".join(short_record(args.sizes, repeat=args.repeat)))
+    print("\n".join(short_record(args.sizes, repeat=args.repeat, clock="wall" if args.wall else "cpu")))
     return 0
 
 
