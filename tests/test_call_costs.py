@@ -169,9 +169,15 @@ def test_cubic_frames_alone_get_the_bits_of_the_batch(reserve_weight):
             assert np.array_equal(getattr(alone, field.name)[0], getattr(batch, field.name)[f], equal_nan=True)
 
 
-def test_cubic_zero_frames():
-    out = cubic.solve_cubic(np.zeros((0, 3, 9)), np.zeros((0, 3)), 0.01, 0.6)
-    assert out.sigma.shape == (0, 9) and out.status.shape == (0,) and out.iterations.shape == (0,)
+@pytest.mark.parametrize("n", [
+    0,  # no frame: the loop stops at once
+    1,  # one frame
+])
+def test_cubic_few_frames(n):
+    H, b = _problem(max(n, 1), 12, scale=0.01)
+    out = cubic.solve_cubic(H[:n], b[:n], 0.01, 0.6)
+    assert out.sigma.shape == (n, 9) and out.status.shape == (n,) and out.iterations.shape == (n,)
+    assert np.all(out.iterations < cubic.MAX_ITERATIONS)  # solved, not run to the iteration limit
 
 
 @pytest.mark.parametrize("formulation, options", [
