@@ -224,3 +224,21 @@ def test_blocks_cover_the_frames(n, size, expected):
     from jumper.analysis.chunks import blocks
 
     assert blocks(n, size) == expected
+
+
+@pytest.mark.parametrize("n", [
+    10,  # few frames (stacked H by default)
+    100,  # many frames (one einsum per halving by default)
+])
+def test_backtracking_stacked_or_per_halving_alike(n, monkeypatch):
+    """Stacking H for one einsum or one einsum per halving: the same products in the same order, the same bits."""
+    H, b = _problem(n, 13)
+    rng = np.random.default_rng(14)
+    mu, step = rng.normal(size=(n, 3)) * 50, rng.normal(size=(n, 3)) * 5e3
+    g, _ = cubic._dual_value(mu, H, b, 0.01, 0.6, None)
+    monkeypatch.setattr(cubic, "STACK_BELOW", 0)
+    per_halving = cubic._backtrack_terms(mu, step, g, H, b, 0.01, 0.6, None)
+    monkeypatch.setattr(cubic, "STACK_BELOW", 10**9)
+    stacked = cubic._backtrack_terms(mu, step, g, H, b, 0.01, 0.6, None)
+    for x, y in zip(per_halving, stacked, strict=True):
+        assert np.array_equal(x, y)
