@@ -104,7 +104,7 @@ def _tangent(K, r, A, s, arriving: bool):
     """
     (kx, ky), (ax, ay) = K, A
     dx, dy = ax - kx, ay - ky
-    beta = np.arccos(np.clip(r / np.sqrt(dx * dx + dy * dy), -1.0, 1.0))
+    beta = np.arccos(np.minimum(np.maximum(r / np.sqrt(dx * dx + dy * dy), -1.0), 1.0))  # np.clip's value
     ang = np.arctan2(dy, dx) + (s if arriving else -s) * beta
     return kx + r * np.cos(ang), ky + r * np.sin(ang), ang
 
@@ -163,10 +163,11 @@ def _refuse_inside(muscles, table, inside_origin, inside_insertion, first_frame:
 
     Frames are named from ``first_frame`` (the number of the arrays' first row).
     """
+    hit = inside_origin.any(axis=0), inside_insertion.any(axis=0)  # per circle, in any frame
     for k, m in enumerate(table["wraps"]):
-        for label, inside, seg in (("origin", inside_origin, table["origin"][m]),
-                                   ("insertion", inside_insertion, table["insertion"][m])):
-            if seg != table["carrier"][k] and inside[:, k].any():
+        for label, inside, seg, anywhere in (("origin", inside_origin, table["origin"][m], hit[0][k]),
+                                             ("insertion", inside_insertion, table["insertion"][m], hit[1][k])):
+            if anywhere and seg != table["carrier"][k]:
                 mus = muscles[m]
                 frame = first_frame + int(np.argmax(inside[:, k]))
                 raise JumperError(f"frame {frame}: {mus.key} ({mus.name}) {label} lies inside its wrapping circle on a "
@@ -215,8 +216,9 @@ def leg_muscle_geometry(model, O, theta, side: str, wrapping: str = "always", fi
 
     ax, ay = fixed(so, tab["origin_xy"])
     bx, by = fixed(si, tab["insertion_xy"])
-    L_straight = _norm(bx - ax, by - ay)
-    ux, uy = (bx - ax) / L_straight, (by - ay) / L_straight
+    dx, dy = bx - ax, by - ay
+    L_straight = _norm(dx, dy)
+    ux, uy = dx / L_straight, dy / L_straight
     lengths = L_straight.copy()
     wrapped = np.zeros((n, len(muscles)), dtype=bool)
     # direction of the origin's and the insertion's span end (straight: u and -u; wrapping: u1 and -u2 below)
