@@ -321,7 +321,7 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
     diagonal = (_PAIRS3 if k == 3 else _pairs(k))[2]
     # start: least-norm stresses lifted into the box, then the multipliers that make them stationary
     factors, det = _factor(P.sum(axis=2), k)
-    s0 = np.clip(_rmatvec(H, _solve_factored(factors, det, b)), lo, hi)
+    s0 = np.minimum(np.maximum(_rmatvec(H, _solve_factored(factors, det, b)), lo), hi)  # np.clip's value
     s0 = np.maximum(s0, lo + 0.05 * (hi - lo))
     mu = _solve_factored(factors, det, _matvec(H, 3 * s0**2))
     if mu0 is not None:
