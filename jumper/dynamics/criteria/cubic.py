@@ -123,6 +123,8 @@ def _dual_terms(mu, H, b, lo, hi, c_res, w=None):
     return g, s, w, mb
 
 
+_HALVES = np.ldexp(1.0, -np.arange(1, 65))
+"""t = 1/2, 1/4, ... 2^-64: the backtracking's step fractions, exact."""
 STACK_BELOW = 64
 """Frames below which :func:`_backtrack` stacks H for one einsum (the call overhead dominates) instead of one per halving
 (the copy dominates); both give the same bits."""
@@ -148,14 +150,15 @@ def _backtrack_terms(mu, step, g, H, b, lo, hi, c_res, halvings=40, block=8):
     """
     n, k = mu.shape
     floor = g - 1e-14 * (1 + np.abs(g))
-    out = [mu.copy(), g.copy(), np.empty((n, H.shape[2])), np.empty((n, H.shape[2])), np.empty(n)]
+    out: list | None = None  # made once a block leaves frames still looking
     rows = np.arange(n)
     done = 0
     while rows.size and done < halvings:
         size = max(1, min(block, halvings - done, BACKTRACK_ROWS // rows.size))
-        t = np.ldexp(1.0, -np.arange(done + 1, done + size + 1))  # 1/2, 1/4, ... exactly
-        mu_try = mu[rows][None] + t[:, None, None] * step[rows][None]  # (size, frames, k)
-        H_rows = H[rows]
+        t = _HALVES[done : done + size] if done + size <= len(_HALVES) else np.ldexp(1.0, -np.arange(done + 1, done + size + 1))
+        first = rows.size == n  # mu, step, H, b as given: no gathered copies
+        mu_r, step_r, H_rows, b_r = (mu, step, H, b) if first else (mu[rows], step[rows], H[rows], b[rows])
+        mu_try = mu_r[None] + t[:, None, None] * step_r[None]  # (size, frames, k)
         if rows.size < STACK_BELOW:  # few frames: one einsum on H stacked once per halving
             stacked = np.broadcast_to(H_rows, (size, *H_rows.shape)).reshape(-1, k, H.shape[2])
             w = _rmatvec(stacked, mu_try.reshape(-1, k)).reshape(size, rows.size, H.shape[2])
@@ -163,14 +166,21 @@ def _backtrack_terms(mu, step, g, H, b, lo, hi, c_res, halvings=40, block=8):
             w = np.empty((size, rows.size, H.shape[2]))
             for h in range(size):
                 np.einsum("nk,nkm->nm", mu_try[h], H_rows, out=w[h])
-        terms = [mu_try, *_dual_terms(mu_try, None, b[rows], lo, hi, c_res, w=w)]
-        passed = ~(terms[1] < floor[rows])
+        terms = [mu_try, *_dual_terms(mu_try, None, b_r, lo, hi, c_res, w=w)]
+        passed = ~(terms[1] < (floor if first else floor[rows]))
         found = passed.any(axis=0)
         pick = np.where(found, np.argmax(passed, axis=0), size - 1)
-        for dest, x in zip(out, terms, strict=True):
-            dest[rows] = x[pick, np.arange(rows.size)]
+        picked = [x[pick, np.arange(rows.size)] for x in terms]
+        if first and (found.all() or done + size >= halvings):  # one block settled every frame: its picks
+            return tuple(picked)
+        if out is None:
+            out = [np.empty((n, *x.shape[1:])) for x in picked]
+        for dest, x in zip(out, picked, strict=True):
+            dest[rows] = x
         rows = rows[~found]
         done += size
+    if out is None:  # no frame
+        return mu.copy(), g.copy(), np.empty((0, H.shape[2])), np.empty((0, H.shape[2])), np.empty(0)
     return tuple(out)
 
 
