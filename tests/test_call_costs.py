@@ -147,12 +147,15 @@ def test_muscle_table_is_built_once_per_muscle_set():
 @pytest.mark.parametrize("shape", [
     (200, 3),  # per frame over the three torques
     (8, 30, 3),  # stacked halvings x frames
-    (50, 9),  # another length: numpy's own reduction
+    (50, 9),  # few rows of 9: numpy's own reduction
+    (600, 9),  # many rows of 9 muscles: numpy's eight partial sums, written out
+    (8, 369, 9),  # stacked halvings of many frames
+    (1000, 17),  # two runs of eight and a remainder
 ])
 def test_written_out_reductions_are_numpys(shape):
     x = np.random.default_rng(9).normal(size=shape) * 10.0 ** np.random.default_rng(10).uniform(-8, 8, shape)
     assert np.array_equal(cubic._max_last(x), x.max(axis=-1))  # a maximum is exact in any order
-    assert np.array_equal(cubic._sum_last(x), x.sum(axis=-1))  # fewer than 8 terms: numpy adds them in order
+    assert np.array_equal(cubic._sum_last(x), x.sum(axis=-1))  # numpy's order: in turn below 8 terms, else pairwise
 
 
 @pytest.mark.parametrize("reserve_weight", [None, 10.0])  # infeasible frames flagged; or kept solvable by reserves

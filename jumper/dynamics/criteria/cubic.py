@@ -49,9 +49,11 @@ def _box_minimizer(w, lo, hi):
     return np.minimum(s, hi, out=s)
 
 
-# numpy's reductions over a short last axis (3 torques) cost ~10 us per call whatever N, more than the arithmetic:
-# over three columns they are written out. A maximum is exact in any order; a sum of fewer than 8 terms is added in
-# order by numpy (its pairwise summation starts at 8), so (x0 + x1) + x2 is its result to the bit.
+# numpy's reductions over a short last axis (3 torques, 9 muscles) cost ~10 us per call whatever N and then more per
+# row than the arithmetic: they are written out. A maximum is exact in any order. numpy adds a contiguous run of n
+# floats in order when n < 8, and for 8 <= n <= 128 in eight interleaved partial sums joined pairwise,
+# ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7)), then the remaining terms in order (its pairwise summation,
+# numpy/_core/src/umath/loops_utils.h.src): the same sums written out are its results to the bit.
 def _max_last(x):
     """x.max(axis=-1), written out for a last axis of 3."""
     if x.shape[-1] != 3:
@@ -59,13 +61,34 @@ def _max_last(x):
     return np.maximum(np.maximum(x[..., 0], x[..., 1]), x[..., 2])
 
 
+SUM_ROWS = 500
+"""Rows from which a sum over 8-128 terms is written out (below, numpy's one call costs less than the adds)."""
+
+
 def _sum_last(x):
-    """x.sum(axis=-1), written out (in order) for a last axis of 3."""
-    if x.shape[-1] != 3:
+    """x.sum(axis=-1), written out in numpy's order for a last axis of 3, or of 8-128 terms over many rows."""
+    n = x.shape[-1]
+    if n == 3:
+        out = x[..., 0] + x[..., 1]
+        out += x[..., 2]
+        return out
+    if not 8 <= n <= 128 or x.size < SUM_ROWS * n:
         return x.sum(axis=-1)
-    out = x[..., 0] + x[..., 1]
-    out += x[..., 2]
-    return out
+    r = [x[..., j].copy() for j in range(8)]
+    full = n - n % 8
+    for i in range(8, full, 8):
+        for j in range(8):
+            r[j] += x[..., i + j]
+    r[0] += r[1]
+    r[2] += r[3]
+    r[4] += r[5]
+    r[6] += r[7]
+    r[0] += r[2]
+    r[4] += r[6]
+    r[0] += r[4]
+    for i in range(full, n):
+        r[0] += x[..., i]
+    return r[0]
 
 
 # The batched products below are einsums over explicit index pairs: numpy's stacked matmul and linalg.det on
@@ -117,7 +140,7 @@ def _dual_terms(mu, H, b, lo, hi, c_res, w=None):
     cube = s * s
     cube *= s
     cube -= w * s
-    g = cube.sum(axis=-1) + mb
+    g = _sum_last(cube) + mb
     if c_res is not None:
         g -= _sum_last(mu**2) / (4 * c_res)
     return g, s, w, mb
@@ -357,7 +380,7 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
             keep &= alive
         if c is None:
             # Farkas certificate: mu^T b > max over the box of mu^T H sigma proves that no stress can do it
-            reach = np.maximum(lo * wa, hi * wa).sum(axis=1)
+            reach = _sum_last(np.maximum(lo * wa, hi * wa))
             proof = keep & (mba - reach > 1e-9 * _max_last(np.abs(mua)) * sc)
             if proof.any():
                 certified[idx[proof]] = True
