@@ -150,7 +150,7 @@ def test_muscle_table_is_built_once_per_muscle_set():
     (50, 9),  # few rows of 9: numpy's own reduction
     (600, 9),  # many rows of 9 muscles: numpy's eight partial sums, written out
     (8, 369, 9),  # stacked halvings of many frames
-    (1000, 17),  # two runs of eight and a remainder
+    (1000, 17),  # another length over many rows: numpy's own reduction
 ])
 def test_written_out_reductions_are_numpys(shape):
     x = np.random.default_rng(9).normal(size=shape) * 10.0 ** np.random.default_rng(10).uniform(-8, 8, shape)

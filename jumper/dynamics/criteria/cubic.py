@@ -49,11 +49,9 @@ def _box_minimizer(w, lo, hi):
     return np.minimum(s, hi, out=s)
 
 
-# numpy's reductions over a short last axis (3 torques, 9 muscles) cost ~10 us per call whatever N and then more per
-# row than the arithmetic: they are written out. A maximum is exact in any order. numpy adds a contiguous run of n
-# floats in order when n < 8, and for 8 <= n <= 128 in eight interleaved partial sums joined pairwise,
-# ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7)), then the remaining terms in order (its pairwise summation,
-# numpy/_core/src/umath/loops_utils.h.src): the same sums written out are its results to the bit.
+# numpy's reductions over a short last axis cost ~10 us per call, then more per row than the arithmetic: written out.
+# A maximum is exact in any order; numpy adds fewer than 8 floats in order and 9 as eight partial sums joined pairwise
+# plus the ninth (its pairwise summation, numpy/_core/src/umath/loops_utils.h.src), so these sums are its bits.
 def _max_last(x):
     """x.max(axis=-1), written out for a last axis of 3."""
     if x.shape[-1] != 3:
@@ -62,33 +60,16 @@ def _max_last(x):
 
 
 SUM_ROWS = 500
-"""Rows from which a sum over 8-128 terms is written out (below, numpy's one call costs less than the adds)."""
+"""Rows from which a sum over 9 terms is written out (below, numpy's one call costs less than the adds)."""
 
 
 def _sum_last(x):
-    """x.sum(axis=-1), written out in numpy's order for a last axis of 3, or of 8-128 terms over many rows."""
+    """x.sum(axis=-1), written out in numpy's order for a last axis of 3, or of 9 over many rows."""
     n = x.shape[-1]
-    if n == 3:
-        out = x[..., 0] + x[..., 1]
-        out += x[..., 2]
-        return out
-    if not 8 <= n <= 128 or x.size < SUM_ROWS * n:
-        return x.sum(axis=-1)
-    r = [x[..., j].copy() for j in range(8)]
-    full = n - n % 8
-    for i in range(8, full, 8):
-        for j in range(8):
-            r[j] += x[..., i + j]
-    r[0] += r[1]
-    r[2] += r[3]
-    r[4] += r[5]
-    r[6] += r[7]
-    r[0] += r[2]
-    r[4] += r[6]
-    r[0] += r[4]
-    for i in range(full, n):
-        r[0] += x[..., i]
-    return r[0]
+    if n == 3 or (n == 9 and x.size >= SUM_ROWS * 9):
+        c = [x[..., j] for j in range(n)]
+        return c[0] + c[1] + c[2] if n == 3 else ((c[0] + c[1]) + (c[2] + c[3])) + ((c[4] + c[5]) + (c[6] + c[7])) + c[8]
+    return x.sum(axis=-1)
 
 
 # The batched products below are einsums over explicit index pairs: numpy's stacked matmul and linalg.det on
@@ -149,8 +130,7 @@ def _dual_terms(mu, H, b, lo, hi, c_res, w=None):
 _HALVES = np.ldexp(1.0, -np.arange(1, 65))
 """t = 1/2, 1/4, ... 2^-64: the backtracking's step fractions, exact."""
 STACK_BELOW = 64
-"""Frames below which :func:`_backtrack` stacks H for one einsum (the call overhead dominates) instead of one per halving
-(the copy dominates); both give the same bits."""
+"""Frames below which :func:`_backtrack` stacks H for one einsum, not one per halving (the same bits either way)."""
 BACKTRACK_ROWS = 1 << 16
 """Rows evaluated at once by :func:`_backtrack`: halvings x frames, so its (rows, m) work arrays stay < ~5 MB each."""
 
@@ -166,10 +146,9 @@ def _backtrack(mu, step, g, H, b, lo, hi, c_res, halvings=40):
 def _backtrack_terms(mu, step, g, H, b, lo, hi, c_res, halvings=40, block=8):
     """:func:`_backtrack`, also returning w = H^T mu (N, m) and mu^T b (N,) of the accepted points.
 
-    The halvings are evaluated ``block`` at a time for all frames still looking, as one stacked batch (block x
-    frames rows, t = 2^-h exactly), and each frame takes the first t of the block that passes; a frame that passes
-    none after ``halvings`` keeps the last. Rows are independent in :func:`_dual_terms`, so every frame gets the
-    bits it would get halved alone, one t after the other.
+    The halvings (t = 2^-h exactly) are evaluated ``block`` at a time for the frames still looking, and each takes the
+    first t that passes (none after ``halvings``: the last). Rows are independent in :func:`_dual_terms`, so every
+    frame gets the bits it would get halved alone, one t after the other.
     """
     n, k = mu.shape
     floor = g - 1e-14 * (1 + np.abs(g))
@@ -178,7 +157,7 @@ def _backtrack_terms(mu, step, g, H, b, lo, hi, c_res, halvings=40, block=8):
     done = 0
     while rows.size and done < halvings:
         size = max(1, min(block, halvings - done, BACKTRACK_ROWS // rows.size))
-        t = _HALVES[done : done + size] if done + size <= len(_HALVES) else np.ldexp(1.0, -np.arange(done + 1, done + size + 1))
+        t = _HALVES[done : done + size] if done + size <= 64 else np.ldexp(1.0, -np.arange(done + 1, done + size + 1))
         first = rows.size == n  # mu, step, H, b as given: no gathered copies
         mu_r, step_r, H_rows, b_r = (mu, step, H, b) if first else (mu[rows], step[rows], H[rows], b[rows])
         mu_try = mu_r[None] + t[:, None, None] * step_r[None]  # (size, frames, k)
@@ -209,8 +188,8 @@ def _backtrack_terms(mu, step, g, H, b, lo, hi, c_res, halvings=40, block=8):
 
 def _pairs(k: int) -> tuple[list, list, list]:
     """Rows i, j of the k (k + 1) / 2 pairs i <= j in row-major order, and the positions of the diagonal ones."""
-    i, j = (list(map(int, x)) for x in np.triu_indices(k))
-    return i, j, [p for p, (a, b) in enumerate(zip(i, j, strict=True)) if a == b]
+    i, j = np.triu_indices(k)
+    return list(i), list(j), [p for p in range(len(i)) if i[p] == j[p]]
 
 
 _PAIRS3 = _pairs(3)
@@ -277,8 +256,7 @@ def kkt_residuals(H, b, sigma_mpa, mu, lo, hi, reserve=None):
     the upper one. The dual residual is the largest violation of these sign conditions.
     """
     r = np.einsum("nkm,nm->nk", H, sigma_mpa) - b
-    if reserve is not None:
-        r = r + reserve
+    r = r + reserve if reserve is not None else r
     primal = _max_last(np.abs(r))
     grad = 3 * sigma_mpa**2 - np.einsum("nkm,nk->nm", H, mu)
     span = hi - lo
@@ -293,11 +271,9 @@ def solve_cubic_series(H, b, lo, hi, reserve_weight=None, stride=WARM_STRIDE,
     """:func:`solve_cubic` on frames in time order, warm-started from their neighbours (same solutions).
 
     Every ``stride``-th frame is solved first (recursively, the same way), and each other frame starts Newton from
-    the multipliers of the nearest of those, if it solved OK and its torques are within 20 % of the frame's (a
-    cold start otherwise; when most frames are unlike their neighbour, e.g. random states, all start cold). On
-    smooth motion the dual optimum moves little between frames, so most converge in 3 iterations instead of 6-8; each
-    frame still meets the same KKT tolerance, so the result agrees with cold starts to that tolerance. Series (and
-    coarse levels) shorter than ``min_frames`` are solved cold in one call.
+    the multipliers of the nearest of those if it solved OK and its torques are within 20 % of the frame's (else, or
+    when most frames are unlike their neighbour, cold). On smooth motion most then converge in 3 iterations instead
+    of 6-8, to the same KKT tolerance. Series (and coarse levels) shorter than ``min_frames`` are solved cold at once.
     """
     n = len(b)
     if n < max(min_frames, 4 * stride):
@@ -315,16 +291,12 @@ def solve_cubic_series(H, b, lo, hi, reserve_weight=None, stride=WARM_STRIDE,
     mu0[unlike] = np.nan
     second = solve_cubic(H[rest], b[rest], lo, hi, reserve_weight, mu0=mu0)
     merged = []
-    for a, c in zip(_fields_of(first), _fields_of(second), strict=True):
+    for f in fields(first):  # no deep copy, unlike dataclasses.astuple
+        a, c = getattr(first, f.name), getattr(second, f.name)
         out = np.empty((n, *a.shape[1:]), dtype=np.result_type(a.dtype, c.dtype))
         out[coarse], out[rest] = a, c
         merged.append(out)
     return StaticOptimizationResult(*merged)
-
-
-def _fields_of(result: StaticOptimizationResult) -> tuple:
-    """Return the fields of a result in declaration order (no deep copy, unlike ``dataclasses.astuple``)."""
-    return tuple(getattr(result, f.name) for f in fields(result))
 
 
 def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_ITERATIONS,
@@ -365,8 +337,7 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
     scale = 1.0 + _max_last(np.abs(b))
     certified = np.zeros(n, dtype=bool)
     idx = np.arange(n)
-    # the frames still iterating, compacted only when some have finished (no gather while all are running); a
-    # frame's stresses, multipliers and iteration count are written out when it leaves
+    # the frames still iterating (compacted once enough have left); a frame's results are written out as it leaves
     active = [idx, H, P, s, mu, b, g, w, mb, scale]
     alive = np.ones(n, dtype=bool)  # rows of the active arrays still iterating; the others stay put until compacted
     every = True  # whether all active rows are alive
@@ -433,8 +404,7 @@ def solve_cubic(H, b, lo, hi, reserve_weight=None, tol=TOLERANCE, max_iter=MAX_I
     for f in np.flatnonzero(status == Status.NOT_CONVERGED):
         if c is None and not _feasible(H[f], b[f], lo, hi):
             status[f] = Status.INFEASIBLE
-    sigma = s.copy()
-    sigma[status == Status.INFEASIBLE] = np.nan
+    sigma = np.where((status == Status.INFEASIBLE)[:, None], np.nan, s)
     objective = np.sum(sigma**3, axis=1)
     if c is not None:
         objective = objective + c * np.sum(reserve**2, axis=1)
