@@ -72,25 +72,31 @@ def base_points_to_p(model, points: dict[str, np.ndarray], scale_com: bool = Tru
     distal = distal_points(model)
     model_len = np.linalg.norm(distal, axis=1)
     offset = np.arctan2(distal[:, 1], distal[:, 0])
+    a = np.stack([_base_point(points, prox) for prox, _ in SEGMENT_POINTS], axis=1)  # (N, 14, 2)
+    d = np.stack([_base_point(points, dist) for _, dist in SEGMENT_POINTS], axis=1) - a
+    length = np.linalg.norm(d, axis=2)
+    short = length < 1e-6
+    if np.any(short):
+        i = int(np.argmax(short.any(axis=0)))
+        raise JumperError(f"frame {first_frame + int(np.argmax(short[:, i]))}: base points of segment "
+                          f"{model.segment_names[i]} coincide")
+    theta = np.unwrap(np.arctan2(d[:, :, 1], d[:, :, 0]) - offset, axis=0)
+    ratio = length / model_len
+    s = ratio if scale_com else np.ones((n, N_SEGMENTS))
+    cx, cy = model.com_xy[:, 0] * s, model.com_xy[:, 1]
+    c, sn = np.cos(theta), np.sin(theta)
     p = np.empty((n, 3 * N_SEGMENTS))
-    ratio = np.empty((n, N_SEGMENTS))
-    for i, (prox, dist) in enumerate(SEGMENT_POINTS):
-        a = np.mean([np.asarray(points[k], float) for k in prox], axis=0)
-        b = np.mean([np.asarray(points[k], float) for k in dist], axis=0)
-        d = b - a
-        length = np.linalg.norm(d, axis=1)
-        if np.any(length < 1e-6):
-            f = first_frame + int(np.argmax(length < 1e-6))
-            raise JumperError(f"frame {f}: base points of segment {model.segment_names[i]} coincide")
-        theta = np.unwrap(np.arctan2(d[:, 1], d[:, 0]) - offset[i])
-        s = length / model_len[i] if scale_com else np.ones(n)
-        cx, cy = model.com_xy[i, 0] * s, np.full(n, model.com_xy[i, 1])
-        c, sn = np.cos(theta), np.sin(theta)
-        p[:, 3 * i] = a[:, 0] + c * cx - sn * cy
-        p[:, 3 * i + 1] = a[:, 1] + sn * cx + c * cy
-        p[:, 3 * i + 2] = theta
-        ratio[:, i] = length / model_len[i]
+    p[:, 0::3] = a[:, :, 0] + c * cx - sn * cy
+    p[:, 1::3] = a[:, :, 1] + sn * cx + c * cy
+    p[:, 2::3] = theta
     return p, ratio
+
+
+def _base_point(points: dict[str, np.ndarray], names: tuple[str, ...]) -> np.ndarray:
+    """One base point (N, 2) [m], or the midpoint of several (the hips' for the lumbar segment's distal end)."""
+    if len(names) == 1:
+        return np.asarray(points[names[0]], float)
+    return np.mean([np.asarray(points[k], float) for k in names], axis=0)
 
 
 def p_to_base_points(model, q: np.ndarray) -> dict[str, np.ndarray]:
