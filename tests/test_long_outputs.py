@@ -325,6 +325,9 @@ def test_second_process_writes_the_same_files(recording, tmp_path, monkeypatch):
     from jumper.output import recording as out
 
     monkeypatch.setattr(out, "PARALLEL_FRAMES", 100)  # the 300-frame record counts as long
+    # threads earlier tests leave in this process (Dask's IO loop after test_batch) would keep the writer in one
+    # process; the forked child touches none of them, so they are hidden here (the guard itself: the next test)
+    monkeypatch.setattr(out.threading, "active_count", lambda: 1)
     serial, parallel = tmp_path / "serial", tmp_path / "parallel"
     out.write_recording(recording, serial)  # one worker asked: one process
     assert not out.two_processes(recording)
@@ -333,6 +336,29 @@ def test_second_process_writes_the_same_files(recording, tmp_path, monkeypatch):
     out.write_recording(two, parallel)
     for name in out.RESULT_FILES:  # summaries included: nothing in them depends on who wrote the files
         assert (serial / name).read_bytes() == (parallel / name).read_bytes(), name
+
+
+def test_no_second_process_beside_another_thread(recording, monkeypatch):
+    # a process forked beside a running thread may inherit a lock that thread holds: one process then
+    import threading
+    from dataclasses import replace
+
+    from jumper.output import recording as out
+
+    monkeypatch.setattr(out, "PARALLEL_FRAMES", 100)
+    two = replace(recording, workers=2)
+    monkeypatch.setattr(out.threading, "active_count", lambda: 1)
+    assert out.two_processes(two)  # long, two workers asked, alone: two processes
+    monkeypatch.undo()
+    monkeypatch.setattr(out, "PARALLEL_FRAMES", 100)
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait)
+    other.start()
+    try:
+        assert not out.two_processes(two)
+    finally:
+        stop.set()
+        other.join()
 
 
 def test_second_process_failure_is_raised_and_nothing_replaced(recording, tmp_path, monkeypatch):
@@ -344,6 +370,7 @@ def test_second_process_failure_is_raised_and_nothing_replaced(recording, tmp_pa
         raise jumper.JumperError("disk full (simulated)")
 
     monkeypatch.setattr(out, "PARALLEL_FRAMES", 100)
+    monkeypatch.setattr(out.threading, "active_count", lambda: 1)  # as above: earlier tests' threads hidden
     monkeypatch.setattr(out, "write_playback", broken)  # inherited by the forked writer
     folder = tmp_path / "result"
     with pytest.raises(jumper.JumperError, match=r"result: writing coordinates.mot, playback.npz and panels.png "
