@@ -15,6 +15,9 @@ import statistics
 import time
 import tracemalloc
 
+import bench_batch  # the scripts beside this one (python scripts/bench.py puts their folder on the path)
+import bench_long
+import bench_short
 import numpy as np
 
 from jumper.model.vocabulary import Status
@@ -95,6 +98,9 @@ def main(argv=None):
     parser.add_argument("--largest", type=int, default=1_000_000, help="largest frame count of the scaling run")
     parser.add_argument("--workers", type=int, default=2,
                         help="threads of the scaling run (the library's default is 1; the CLI uses the cores, at most 4)")
+    parser.add_argument("--batch", action="store_true",
+                        help="only the batch goals (issue 16): `jumper batch` of examples/shared_trials.toml with 1 and 2 "
+                             "workers against one cold `jumper analyze` per trial (scripts/bench_batch.py)")
     parser.add_argument("--fast-trial", action="store_true",
                         help="only the fast-trial goals (issue 16): cold load_model, cold `jumper analyze` of the "
                              "shared drop jumps with plots, 200 / 1000 frames against rnea; with --million, the "
@@ -102,6 +108,13 @@ def main(argv=None):
     args = parser.parse_args(argv)
     if args.fast_trial:
         return fast_trial(args.repeat, args.markdown, args.million)
+    if args.batch:
+        text = bench_batch.batch_bench(repeat=args.repeat)
+        print(text)
+        if args.markdown:
+            with open(args.markdown, "a", encoding="utf-8") as fh:
+                fh.write("\n## Batches (`python scripts/bench.py --batch`)\n\n" + text + "\n")
+        return text
     if args.scaling:
         return scaling(args.scaling, args.largest, args.markdown, args.workers)
 
@@ -436,13 +449,6 @@ def fast_trial(repeat=5, markdown=None, million=False):
     import tempfile
     from pathlib import Path
 
-    import pinocchio as pin
-
-    import jumper
-    from jumper.analysis.coordinates import analyze_points
-    from jumper.export.peers import smooth_single_support
-    from jumper.recordings.markers_csv import read_markers_csv, write_markers_csv
-    from jumper.synthesis.truth import synthetic_markers
 
     root = Path(__file__).resolve().parents[1]
     env = dict(os.environ, PYTHONPATH=str(root))
@@ -482,37 +488,13 @@ def fast_trial(repeat=5, markdown=None, million=False):
                          f"{spread([r[3] for r in runs])} | <= 1.0 s |")
     else:
         lines.append(f"| `jumper analyze` of the shared trials | (no {data}) | <= 1.0 s |")
-    model = jumper.load_model()
-    pm, data_ = model.pin_model, model.pin_model.createData()
-    with tempfile.TemporaryDirectory() as tmp:
-        t, q, _, _ = smooth_single_support(model, duration=0.5, rate=200.0, seed=4)  # warm-up: one-time costs
-        analyze_points(model, t, synthetic_markers(model, q), np.full(len(t), "right"), synthetic=True)
-        for n, target in ((200, 15), (1000, 10)):
-            t, q, v, a = smooth_single_support(model, duration=n / 200.0, rate=200.0, seed=4)
-            path = write_markers_csv(f"{tmp}/m{n}.csv", t, synthetic_markers(model, q), np.full(n, "right"),
-                                     "SYNTHETIC benchmark motion")
-            ratios = []
-            for _ in range(max(repeat, 7)):
-                t0 = time.perf_counter()
-                for k in range(n):
-                    pin.rnea(pm, data_, q[k], v[k], a[k])
-                t1 = time.perf_counter()
-                tt, points, support, _ = read_markers_csv(path)
-                sol = analyze_points(model, tt, points, support, synthetic=True)
-                ratios.append((time.perf_counter() - t1) / (t1 - t0))
-            assert np.nanmax(sol.torque_balance_error()[sol.status == Status.OK]) < 1e-6
-            lines.append(f"| whole analysis of {n} frames from a base-point CSV / `rnea` loop | "
-                         f"{spread(ratios, 'x')} | <= {target}x |")
-        if million:
-            n = 1_000_000
-            t, q, _, _ = smooth_single_support(model, duration=n / 200.0, rate=200.0, seed=4)
-            path = write_markers_csv(f"{tmp}/million.csv", t, synthetic_markers(model, q), np.full(n, "right"),
-                                     "SYNTHETIC benchmark motion")
-            del t, q
-            wall, peak, _, cpu = _child([py, "-m", "jumper.cli", "analyze", str(path), "--out", f"{tmp}/million"],
-                                        env)
-            lines.append(f"| `jumper analyze` of a 10^6-frame base-point CSV (SYNTHETIC), plots included | "
-                         f"{wall:.1f} s wall ({cpu:.1f} s CPU), {peak / 1e9:.2f} GB resident peak | < 60 s, < 2 GB |")
+    # the whole analysis against the rnea loop, CPU time, interleaved (scripts/bench_short.py)
+    lines += ["", "Whole analysis of a SYNTHETIC base-point CSV (read, p, filter, Eq. 21, Eq. 15, muscles, static "
+              "optimization, reactions) against a Python loop of `pin.rnea` on the same frames (goals: <= 15x at 200 "
+              "frames, <= 10x from 10^3 on):", ""]
+    lines += bench_short.short_record(sizes=(200, 1000, 10_000), repeat=max(repeat, 7))
+    if million:  # the command on 10^6 frames, wall, CPU and memory (scripts/bench_long.py; goal < 60 s, < 2 GB)
+        lines += ["", *bench_long.long_trial(1_000_000, repeat=1)]
     text = "\n".join(lines)
     print(text)
     if markdown:

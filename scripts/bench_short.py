@@ -64,6 +64,7 @@ def short_record(sizes=(200, 1000), repeat=30, inner=5, clock="cpu"):
 
     import jumper
     from jumper.analysis.coordinates import analyze_points
+    from jumper.model.vocabulary import Status
     from jumper.recordings.markers_csv import read_markers_csv
 
     model = jumper.load_model()
@@ -87,10 +88,12 @@ def short_record(sizes=(200, 1000), repeat=30, inner=5, clock="cpu"):
                 t1 = tick()
                 for _ in range(inner):
                     tt, points, support, _ = read_markers_csv(path)
-                    analyze_points(model, tt, points, support, synthetic=True)
+                    sol = analyze_points(model, tt, points, support, synthetic=True)
                 t2 = tick()
                 base.append((t1 - t0) / inner)
                 ana.append((t2 - t1) / inner)
+            ok = sol.status == Status.OK  # what was timed is a solution: Eq. 15's torques balance (round-off)
+            assert ok.any() and np.nanmax(sol.torque_balance_error()[ok]) < 1e-6
             ratios = [x / y for x, y in zip(ana, base, strict=True)]
             rows.append(f"| {n} | {1e3 * statistics.median(ana):.2f} | {1e3 * statistics.median(base):.2f} | "
                         f"{statistics.median(ratios):.1f}x ({min(ratios):.1f}-{max(ratios):.1f}) |")
