@@ -18,7 +18,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+import jumper
 from jumper.analysis import group_curves as gc
+from jumper.analysis.batch import analyze_trial
 from jumper.analysis.manifest import Trial, key_lines, read_manifest
 from jumper.cli import main
 from jumper.errors import JumperError
@@ -200,6 +202,21 @@ def test_rerun_reuses_finished_trials_redoes_the_others_and_survives_a_failing_o
     rows = (out / "trials.csv").read_text(encoding="utf-8").splitlines()
     assert rows[4].startswith("DJAsym1,s4,ok,true,,") and rows[5].startswith("bad,s4,failed,false,")
     assert not (out / "bad" / STAMP).exists()  # so the next run tries it again
+
+
+def test_a_trial_states_its_subject_and_default_steps_as_jumper_analyze_does(tmp_path, shared_data):
+    # summary.txt of a batch trial: the subject's mass, height and scaling and every default step applied or declined
+    # with its reason, the lines jumper.analyze writes for the same recording and body (the batch once said "height
+    # not stated" and listed no default)
+    manifest_ = read_manifest(manifest(tmp_path, drop_jump("DJ1"), shared_data))
+    ours = analyze_trial(manifest_.trials[0], scaled_models(manifest_, tmp_path / "_models")["DJ1"])
+    theirs = jumper.analyze(shared_data / DJ / "DJ1.trc", mapping=ROOT / "jumper/models/mappings/opencap_subject4.toml",
+                            forces=shared_data / DJ / "DJ1_grf.mot", mass=60.03, height=1.68)
+    assert ours.defaults == theirs.defaults and len(ours.defaults) == 3
+    mine, yours = ours.quality.subject, theirs.quality.subject
+    assert (mine.mass, mine.height, mine.sha256) == (yours.mass, yours.height, yours.sha256)
+    assert "de Leva (1996) scaling (male)" in mine.source
+    assert np.array_equal(ours.solution.joint_torques, theirs.solution.joint_torques, equal_nan=True)
 
 
 def test_a_changed_code_or_option_redoes_a_trial(tmp_path, shared_data, fixed_code):

@@ -15,7 +15,15 @@ from pathlib import Path
 
 import numpy as np
 
+from jumper.analysis.defaults import (
+    calibration_declined,
+    settings,
+    smoothing_line,
+    static_scaling_declined,
+    static_trial,
+)
 from jumper.analysis.manifest import Trial
+from jumper.analysis.quality import Subject
 from jumper.analysis.recording import RecordingAnalysis, analyze_recording
 from jumper.analysis.solution import InverseDynamicsSolution
 from jumper.model.loading import JumperModel, load_model
@@ -58,8 +66,42 @@ def analyze_trial(trial: Trial, model_path) -> RecordingAnalysis:
     """
     options = dict(trial.options)
     cutoff, smoothing, reserve = options.pop("cutoff"), options.pop("smoothing"), options.pop("reserve_weight")
-    return analyze_recording(trial_model(model_path), trial.markers, trial.mapping, trial.forces, cutoff,
-                             reserve_weight=reserve, smoothing=smoothing, **options)
+    model = trial_model(model_path)
+    subject, applied = trial_subject(trial, model)
+    analysis = analyze_recording(model, trial.markers, trial.mapping, trial.forces, cutoff, reserve_weight=reserve,
+                                 smoothing=smoothing, subject=subject, **options)
+    analysis.defaults = applied
+    return analysis
+
+
+def trial_subject(trial: Trial, model: JumperModel) -> tuple[Subject, list[str]]:
+    """Who a trial's subject is and the default steps applied or declined, as ``jumper analyze`` states them.
+
+    The batch scales one model per body (:func:`jumper.output.batch.scaled_models`, the rule of
+    :func:`jumper.analysis.defaults.prepare_model`); the flight calibration stays off (its default) and the
+    smoothing is the trial's.
+
+    Parameters
+    ----------
+    trial : Trial
+        From :func:`jumper.analysis.manifest.read_manifest`.
+    model : JumperModel
+        The model the trial runs on.
+    """
+    steps = settings(cutoff=trial.options["cutoff"], smoothing=trial.options["smoothing"])
+    static = static_trial(trial.markers, trial.mapping)
+    declined = static_scaling_declined(static, steps, trial.model is not None, trial.mass is not None)
+    if trial.model is not None:
+        subject = Subject.of_model(model, "the model file's links (the manifest's model)")
+    elif declined is None and static is not None:
+        subject = Subject.of_model(model, f"static scaling from {static.name} (jumper model scale --static), "
+                                          f"{trial.mass:g} kg")
+    else:
+        subject = Subject.of_model(model, f"mass/height of the manifest, de Leva (1996) scaling ({trial.sex})",
+                                   trial.height)
+    first = declined if declined is not None or static is None else (
+        f"static scaling: applied, segment lengths from {static.name}")
+    return subject, [first, calibration_declined(), smoothing_line(steps)]
 
 
 def inputs(trial: Trial, model_path) -> list[list]:

@@ -240,27 +240,56 @@ def prepare_model(markers_path, mapping_path, forces_path, steps: dict, folder, 
     record : bool
         Keep the calibration's record (``subject_anthropometry.toml``).
     """
-    why = "--paper" if paper else "--no-static-scaling"
     static = static_trial(markers_path, mapping_path)
-    if static is not None and steps["static_scaling"] and model is None and mass is not None:
+    declined = static_scaling_declined(static, steps, model is not None, mass is not None, paper)
+    if declined is None:
         prepared = static_scaled(markers_path, mapping_path, mass, sex, folder)
     else:
         jm, subject = subject_model(Path(markers_path), mass, height, sex, model, Path(folder), kept=kept,
                                     synthetic=synthetic)
-        reason = ("the mapping names no static trial" if static is None else why if not steps["static_scaling"]
-                  else "--model given" if model is not None else "no --mass")
-        prepared = PreparedModel(jm, subject, [f"static scaling: not applied ({reason})"])
+        prepared = PreparedModel(jm, subject, [declined])
     if not steps["calibration"]:
-        reason = ("--paper" if paper else "--no-calibration" if calibration_asked is False else
-                  "off by default: it made the held-out stances worse on the shared trials (docs/validation.md); "
-                  "--calibrate turns it on")
-        prepared.applied.append(f"flight calibration: not applied ({reason})")
+        prepared.applied.append(calibration_declined(paper, calibration_asked))
     elif mapping_path is None:
         prepared.applied.append("flight calibration: not applied (it reads markers through a --mapping)")
     else:
         prepared = flight_calibrated(prepared, markers_path, mapping_path, forces_path, steps["cutoff"], folder,
                                      steps["smoothing"], record=record)
-    is_paper = steps["cutoff"] == PAPER["cutoff"] and steps["smoothing"] == PAPER["smoothing"]
-    prepared.applied.append(f"smoothing: {steps['smoothing']}, cut-off {steps['cutoff']} Hz"
-                            + (" (the paper's)" if is_paper else ""))
+    prepared.applied.append(smoothing_line(steps))
     return prepared
+
+
+def static_scaling_declined(static, steps: dict, model_given: bool, mass_given: bool, paper: bool = False):
+    """Return the summary line of a static scaling not applied, with its reason; None when it applies.
+
+    Parameters
+    ----------
+    static : pathlib.Path or None
+        The mapping's static trial (:func:`static_trial`).
+    steps : dict
+        From :func:`settings`.
+    model_given, mass_given : bool
+        The subject's own model was given; a mass was given.
+    paper : bool
+        The steps are the paper's.
+    """
+    if static is not None and steps["static_scaling"] and not model_given and mass_given:
+        return None
+    reason = ("the mapping names no static trial" if static is None else
+              ("--paper" if paper else "--no-static-scaling") if not steps["static_scaling"]
+              else "--model given" if model_given else "no --mass")
+    return f"static scaling: not applied ({reason})"
+
+
+def calibration_declined(paper: bool = False, calibration_asked=None) -> str:
+    """Return the summary line of a flight calibration not run, with its reason (``paper``, or what was asked)."""
+    reason = ("--paper" if paper else "--no-calibration" if calibration_asked is False else
+              "off by default: it made the held-out stances worse on the shared trials (docs/validation.md); "
+              "--calibrate turns it on")
+    return f"flight calibration: not applied ({reason})"
+
+
+def smoothing_line(steps: dict) -> str:
+    """Return the summary line of the smoothing ``steps`` (from :func:`settings`) ask for, naming the paper's."""
+    is_paper = steps["cutoff"] == PAPER["cutoff"] and steps["smoothing"] == PAPER["smoothing"]
+    return f"smoothing: {steps['smoothing']}, cut-off {steps['cutoff']} Hz" + (" (the paper's)" if is_paper else "")
