@@ -25,7 +25,7 @@ def _known(reason):
 
 
 CHECKS = [
-    pytest.param("pinned points drift", id="drift"),  # <= 1 mm while pinned (1.8e-12 mm measured)
+    pytest.param("pinned points drift", id="drift"),  # <= 1 mm while pinned (3.6e-12 mm measured)
     # the solver holds the feet above the runway at its nodes only; between them the swing feet dip
     pytest.param("no foot point below the runway", id="runway",
                  marks=_known("the right toe 24.6 mm under the runway at t = 0.28 s (hop flight), the left toe "
@@ -34,33 +34,37 @@ CHECKS = [
     pytest.param("centre of pressure on the foot (loaded frames, truth)", id="cop-truth"),
     # the analysis puts the pressure centre that sits on the heel or toe landmark to both sides of it
     pytest.param("centre of pressure on the foot (loaded frames, analysis", id="cop-analysis",
-                 marks=_known("27 of 54 loaded frames off the foot, up to 89 mm (analysis at 20 Hz; 33 of 54, up "
-                              "to 87 mm at 10 Hz)")),
+                 marks=_known("25 of 54 loaded frames off the foot, up to 89 mm (analysis at 20 Hz; 33 of 54, up "
+                              "to 85 mm at 10 Hz)")),
     # the reaction inside the friction cone between the nodes (curves.cone_reaction): 0.80, the solver's own bound
     pytest.param("friction needed |R_x| / R_y (truth)", id="friction-truth"),
-    pytest.param("friction needed |R_x| / R_y (analysis", id="friction-analysis"),  # 0.74 at 20 Hz
+    pytest.param("friction needed |R_x| / R_y (analysis", id="friction-analysis"),  # 0.65 at 20 Hz
     pytest.param("R_y >= 0 in contact (truth)", id="pull-truth"),  # the reaction never pulls (-1.6e-14 BW)
     pytest.param("R_y >= 0 in contact (analysis", id="pull-analysis"),  # 0.13 BW at 20 Hz
     # the solver keeps hips and ankles on their range bounds at the nodes; the flights' end intervals (their rates
     # prescribed) and the landing bump still pass them
     pytest.param("joints within range", id="ranges",
                  marks=_known("right hip -55.3 deg (range -40) at t = 1.20 s, left hip -59.8 deg at 0.64 s, ankles "
-                              "-65.7 / -67.1 deg (range -60), shoulders -75.2 / -70.1 deg, knees -5.8 / -8.1 deg "
-                              "(range -5): 39 frames outside in all")),
+                              "-65.7 / -63.4 deg (range -60), shoulders -75.2 / -70.1 deg, knees -5.8 / -5.4 deg "
+                              "(range -5): 38 frames outside in all")),
     pytest.param("flights ballistic", id="ballistic"),  # residual <= 1e-6 BW on the exact motion (9e-15 measured)
     pytest.param("contact times", id="contact-times"),  # 0.150 / 0.180 / 0.200 s
-    pytest.param("peak vertical reaction", id="peaks"),  # 3.90 / 4.99 / 5.22 BW, within 3-6 BW
-    # the rebuilt motion's own torques: the stance knee flexes in the step's and jump's ball sub-phase
+    pytest.param("peak vertical reaction", id="peaks"),  # 3.90 / 4.95 / 5.22 BW, within 3-6 BW
+    # the push-off correction (synthesis.curves) keeps both signs between flat foot + 5 ms and take-off - 5 ms;
+    # the frames left are the force-free touch-down and take-off instants and the heel-loaded one
     pytest.param("knee extension / ankle plantar flexion torque positive (truth)", id="torque-signs-truth",
-                 marks=_known("knee extension 94 / 78 / 60 % of the hop's, step's and jump's contact, ankle "
-                              "plantar flexion 81 % of the hop's (truth; >= 90 % asked)")),
+                 marks=_known("knee extension / ankle plantar flexion 94 / 81 %, 89 / 89 %, 95 / 95 % of the hop's, "
+                              "step's and jump's contact (truth; >= 90 % asked): 3 of the hop's 16 frames (the "
+                              "touch-down, the heel-loaded switch to flat foot and the take-off) and 2 of the "
+                              "step's 18 (touch-down, take-off) dorsiflex / flex")),
     pytest.param("knee extension / ankle plantar flexion torque positive (analysis", id="torque-signs-analysis",
-                 marks=_known("knee extension 88 / 78 / 50 %, ankle plantar flexion 88 % of the hop's (analysis "
-                              "at 20 Hz; the 10 Hz analysis 94 / 89 / 55 %)")),
+                 marks=_known("knee extension / ankle plantar flexion 88 / 88 % of the hop's contact (analysis at "
+                              "20 Hz; step 94 / 94 %, jump 100 / 95 %; the 10 Hz analysis 94 / 88, 94 / 89, "
+                              "90 / 90 %)")),
     pytest.param("static optimization feasible", id="muscles",
                  marks=_known("94 % of the 54 contact frames feasible without reserves at 20 Hz, 89 % at 10 Hz "
                               "(>= 95 % asked)")),
-    # the 20 Hz response keeps every true peak within 1 %: 0.2 / 1.1 / 1.3 % through the whole pipeline
+    # the 20 Hz response keeps every true peak within 1 %: 0.2 / 1.5 / 1.9 % through the whole pipeline
     pytest.param("true peaks given back", id="peak-recovery"),
 ]
 
@@ -86,10 +90,10 @@ def test_must_show(checks, name):
 
 
 def test_every_analysis_check_carries_its_10_hz_value(checks):
-    # the paper's comparison beside each pass/fail analysis check: the 10 Hz peaks lose 10.7 / 10.8 % (step, jump)
+    # the paper's comparison beside each pass/fail analysis check: the 10 Hz peaks lose 11.0 / 9.0 % (step, jump)
     analysed = {k: c for k, c in checks.items() if "analysis at 20 Hz" in k}
     assert len(analysed) == 6 and all("at_10hz" in c for c in analysed.values())
-    assert analysed["true peaks given back (analysis at 20 Hz)"]["at_10hz"] == "1.1% / 10.7% / 10.8%"
+    assert analysed["true peaks given back (analysis at 20 Hz)"]["at_10hz"] == "1.1% / 11.0% / 9.0%"
 
 
 def test_the_checks_cutoff_follows_its_rule(data):
@@ -98,8 +102,8 @@ def test_the_checks_cutoff_follows_its_rule(data):
     assert fc == 20.0  # measured on the committed jump's 100 Hz markers
     assert max(abs(x) for x in filter_peak_losses(data, fc)) <= FILTER_BUDGET
     assert max(abs(x) for x in filter_peak_losses(data, fc - CUTOFF_STEP)) > FILTER_BUDGET
-    # at the paper's 10 Hz the response alone takes ~10 % off the step's and jump's peaks (they rise in 25 ms)
-    assert [round(x, 3) for x in filter_peak_losses(data, 10.0)] == [0.007, 0.104, 0.106]
+    # at the paper's 10 Hz the response alone takes 9-11 % off the step's and jump's peaks (they rise in 25 ms)
+    assert [round(x, 3) for x in filter_peak_losses(data, 10.0)] == [0.007, 0.107, 0.088]
 
 
 def test_filter_loss_of_a_half_sine_is_the_responses(data):
@@ -131,6 +135,68 @@ def test_check_cutoff_needs_a_fast_enough_record(rate, message):
             "truth_ground_reaction": np.c_[0 * t, ((t > 0.5) & (t < 0.7)) * 1.0, 0 * t]}
     with pytest.raises(jumper.JumperError, match=message):
         check_cutoff(fake)
+
+
+@pytest.mark.parametrize(("seed", "free"), [
+    (0, None),  # no push-off correction: the take-off shift alone, as curves.load_shaped_shift gives it
+    (1, np.array([3.0, -1.0, 0.5, 2.0, -4.0, 1.0, 0.2, -0.3])),  # a correction on both axes
+    (2, np.array([-20.0, 0.0, 40.0, 0.0, -30.0, 0.0, 5.0, 0.0])),  # large, horizontal only
+])
+def test_push_off_correction_keeps_the_take_off_state(seed, free):
+    # whatever the free coefficients, b_0 and b_1 put the shift at the take-off with no velocity change there, and
+    # the acceleration vanishes at the unloaded ends (the weight does): exact antiderivatives, so to round-off
+    from jumper.synthesis.curves import cone_reaction, load_shaped_shift, reshaped_shift
+
+    rng = np.random.default_rng(seed)
+    t = np.sort(rng.uniform(0.0, 0.2, 12))
+    R_y = rng.uniform(0.0, 40.0, 12)
+    R_y[[0, -1]] = 0.0
+    _, weight = cone_reaction(t, rng.uniform(-0.7, 0.7, 12) * R_y, R_y, 0.8)
+    shift = np.array([0.004, -0.002])
+    evaluate, b = reshaped_shift(weight, t[0], t[-1], shift, free)
+    d, d_dot, d_ddot = evaluate(np.array([t[0], t[-1]]))
+    assert np.abs(d[0]).max() < 1e-15 and np.abs(d_dot).max() < 1e-12 and np.abs(d[1] - shift).max() < 1e-12
+    assert np.abs(d_ddot).max() < 1e-12
+    if free is None:
+        dense = np.linspace(t[0], t[-1], 101)
+        reference, _ = load_shaped_shift(weight, t[0], t[-1], shift, 0.8)
+        assert np.allclose(evaluate(dense)[2], reference(dense)[2], rtol=1e-9, atol=1e-12)
+    else:
+        assert np.array_equal(b[2:].ravel(), free)
+
+
+@pytest.mark.parametrize(("offset", "expected"), [
+    (20.0, None),  # both torques already keep the margin: no correction
+    (-40.0, 40.0 + 15.0),  # the knee 40 N m short on the grid: the least change lifts it to the margin exactly
+])
+def test_least_push_off_on_a_linear_problem(offset, expected):
+    # torques linear in the coefficients (knee = offset + 10 c_0 everywhere, ankle held at 100): the quadratic
+    # problem's solution is c_0 = (15 - offset) / 10, the other coefficients zero, and one linearization settles it
+    from jumper.synthesis.curves import MARGIN, least_push_off
+
+    def torques(c):
+        n = 5
+        knee = np.full(n, offset + 10.0 * c[0])
+        change = np.r_[c, 0.0 * c]  # the reaction's change: the coefficients themselves
+        return knee, np.full(n, 100.0), np.ones(3), change
+
+    c = least_push_off(torques, "a linear case")
+    if expected is None:
+        assert c is None
+    else:
+        assert MARGIN == 15.0
+        assert abs(c[0] - expected / 10.0) < 1e-6 and np.abs(c[1:]).max() < 1e-6
+
+
+def test_least_push_off_names_the_contact_it_cannot_correct():
+    # a knee torque no coefficient moves cannot reach the margin: the error names the contact
+    from jumper.synthesis.curves import least_push_off
+
+    def torques(c):
+        return np.full(4, -30.0), np.full(4, 100.0), np.ones(2), np.r_[c, c]
+
+    with pytest.raises(jumper.JumperError, match="contact 3: no push-off correction"):
+        least_push_off(torques, "contact 3")
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])  # three seeded random reactions, some nodes on the cone, some unloaded

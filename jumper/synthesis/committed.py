@@ -6,19 +6,18 @@ fixes only a_k + a_k+1) and its pinned points are still only on average (v_k + v
 0.2 m/s at a take-off node). This module keeps the nodes' configurations and rebuilds everything else so that the
 contact and flight laws hold exactly at every instant:
 
-* curves: quintic splines (C4) through the node values of the 13 hinge angles phi (+Z, paper order), one per
-  contact, their rates and accelerations at both ends prescribed, and in the flights cubics with the end rates
-  prescribed (:func:`jumper.synthesis.curves.range_safe`: per hinge the clamped C2 spline, or, where that leaves
-  the joint's range further than the nodes do, the C1 monotone one), so q and v are continuous across every
-  switch and the hinge accelerations step there and at the monotone flight curves' nodes (up to 1.7e4 rad/s^2
-  on the swinging ankle, whose solver nodes zig-zag by +-3e4 rad/s^2); the foot's absolute angle theta_f
-  as the contact's hinges in the heel and ball sub-phases (rate and acceleration zero where they meet the flat
-  one) and constant in the flat sub-phase;
+* curves: quintic splines (C4) through the node values of the 13 hinge angles phi (+Z, paper order) per contact,
+  end rates and accelerations prescribed; in the flights cubics with the end rates prescribed (:func:`jumper.
+  synthesis.curves.range_safe`), so q and v are continuous across every switch and the hinge accelerations step
+  there and at the monotone flight curves' nodes (up to 1.7e4 rad/s^2 on the swinging ankle, whose solver nodes
+  zig-zag by +-3e4 rad/s^2); the foot's absolute angle likewise in the heel and ball sub-phases (rate and
+  acceleration zero where they meet the flat one), constant in the flat one;
 * contacts: the pinned point (the heel in the heel and flat sub-phases, the toe landmark in the ball one) stays
   exactly where it arrived; the centre of mass follows the solver's reaction, interpolated inside the friction
   cone (:func:`jumper.synthesis.curves.cone_reaction`), and the angular momentum its moment with the force at the
   heel, the toe, or between them (:meth:`_Builder.contact`); the root follows
-  (:func:`jumper.synthesis.motion.stance_state`);
+  (:func:`jumper.synthesis.motion.stance_state`); where the truth's stance knee or ankle torque leaves its sign,
+  the least push-off correction of the reaction restores it (:func:`jumper.synthesis.curves.least_push_off`);
 * flights: re-integrated by :func:`jumper.synthesis.motion.flight_state` from the take-off (backwards from the first
   touch-down for the approach), so the centre of mass is exactly on its parabola and the angular momentum about it
   exactly constant. The flight's duration is the one at which the heel, in the node's landing posture, reaches the
@@ -26,10 +25,9 @@ contact and flight laws hold exactly at every instant:
   derivatives at both ends), c (13,) the minimum-norm Newton step, turns the body to the node's landing angle;
 * switches: at a touch-down the landing leg's hip, knee and ankle rates are changed by the least amount (2-norm)
   that stops the heel under the flight's momentum, and at every touch-down and take-off their accelerations by the
-  least amount that makes the free body's acceleration of the arriving or leaving point zero (the root rows of
-  Pinocchio's RNEA zero: no external force; J a + J_dot v = 0): the ground force is then zero at the switch and
-  continuous across it. Reference rates and accelerations at the switches come from not-a-knot cubic splines
-  through the node configurations, never from the solver's node accelerations.
+  least amount that makes the free body's acceleration of the arriving or leaving point zero (RNEA's root rows
+  zero, J a + J_dot v = 0): the ground force is then zero at the switch and continuous across it. Reference rates
+  and accelerations come from not-a-knot cubic splines through the nodes, never from the node accelerations.
 
 Every change is reported in :attr:`CommittedMotion.corrections`. The ground truth of the motion comes from
 Pinocchio's RNEA (:func:`jumper.synthesis.truth.ground_truth`); the files are :mod:`jumper.synthesis.committed_files`.
@@ -44,14 +42,15 @@ from scipy.interpolate import CubicSpline, PchipInterpolator
 from jumper.errors import JumperError
 from jumper.model.kinematics import angular_momentum, centre_of_mass, hinge_angles, rotate
 from jumper.model.loading import GRAVITY
-from jumper.model.names import LEG_SEGMENTS
-from jumper.model.vocabulary import CODE_DTYPE, Support
-from jumper.synthesis.curves import bumped, cone_reaction, load_shaped_shift, quintic, range_safe, reference, triple
+from jumper.model.names import LEG_JOINTS, LEG_SEGMENTS
+from jumper.synthesis import curves
+from jumper.synthesis.curves import bumped, cone_reaction, quintic, range_safe, reference, triple
 from jumper.synthesis.limits import MU
 from jumper.synthesis.motion import flight_evaluator, flight_state, momentum_rate, stance_state
-from jumper.synthesis.nodes import CommittedMotion, Nodes
+from jumper.synthesis.nodes import CommittedMotion, Nodes, sample_pieces
 from jumper.synthesis.phases import Mode
 from jumper.synthesis.switches import _point, _point_xy, still_velocity, zero_force_acceleration
+from jumper.synthesis.truth import ground_truth
 
 PIVOT = {Mode.HEEL: "heel", Mode.FLAT: "heel", Mode.BALL: "toe"}
 """The point held fixed in each contact mode (in the flat sub-phase the constant foot angle holds the toe too)."""
@@ -66,13 +65,13 @@ def _foot_angle(model, side, x):
 class _Builder:
     """Builds the motion piece by piece, in time order (module docstring)."""
 
-    def __init__(self, model, nodes: Nodes):
+    def __init__(self, model, nodes: Nodes, push_off=None):
         self.model, self.nodes = model, nodes
+        self.push_off = {} if push_off is None else dict(push_off)  # TOn -> curves.reshaped_shift coefficients
         self.phi = hinge_angles(model, nodes.q)
-        self.corrections: dict = {"touch_down_rates": {}, "switch_accelerations": {}, "flight_bumps": {},
-                                  "flight_times": {}, "landings": {},
-                                  "take_off_com_shift_mm": {}, "take_off_shift_cone_share": {},
-                                  "trunk_change_deg": {}}
+        self.corrections: dict = {k: {} for k in ("touch_down_rates", "switch_accelerations", "flight_bumps",
+            "flight_times", "landings", "take_off_com_shift_mm", "take_off_shift_cone_share", "push_off",
+            "trunk_change_deg")}
         self.pieces: list = []  # (t0, t1, evaluate, mode, side)
         self.events: dict = {}
 
@@ -105,13 +104,11 @@ class _Builder:
     def contact(self, i, offset, td_state):
         """Add the three pieces of the contact starting at sub-phase i, from the touch-down state; return the TO state.
 
-        The centre of mass follows m c_ddot = R + m g with R (R_x, R_y) the solver's node reaction interpolated by
-        :func:`jumper.synthesis.curves.cone_reaction` (R_y >= 0 and |R_x| <= mu R_y between the nodes), integrated
-        exactly from the touch-down's position and velocity, plus the shift to the solver's take-off position
-        carried by the cone's weight (:func:`jumper.synthesis.curves.load_shaped_shift`); the foot angle and the
-        hinges other than the stance hip, knee and
-        ankle are quintic splines through the nodes; those three follow from the centre of mass
-        (:func:`jumper.synthesis.motion.stance_state`). The lower trunk's angle makes the angular momentum about
+        The centre of mass follows m c_ddot = R + m g, R the node reaction in its cone (:func:`jumper.synthesis.
+        curves.cone_reaction`) from the touch-down state, plus the shift to the solver's take-off position and the
+        push-off correction (:func:`jumper.synthesis.curves.reshaped_shift`); the foot angle and the hinges other
+        than the stance hip, knee and ankle are quintic splines through the nodes; those three follow from the
+        centre of mass (:func:`jumper.synthesis.motion.stance_state`). The lower trunk's angle makes the angular momentum about
         the centre of mass L(t) = L_td + int (x_C - c_x) R_y + c_y R_x dt, with x_C the heel's, the toe's or, in
         the flat sub-phase, between them by the solver's toe share N_toe / (N_heel + N_toe) (PCHIP, in [0, 1]):
         its rate is (L - L|rate 0) / (dL / d rate) (L is affine in it), found by Picard iteration on a grid of 16
@@ -133,20 +130,31 @@ class _Builder:
             return (c0 + cd0 * dt + 0.5 * g * dt**2 + position(t) - position(t_td) - velocity(t_td) * dt,
                     cd0 + g * dt + velocity(t) - velocity(t_td), g + force(t))
 
-        # where the solver has the centre of mass at take-off, relative to the heel's anchor: reached by a shift D
-        # carried by the cone's weight (curves.load_shaped_shift), which leaves the position and velocity at
-        # touch-down, the velocity at take-off and the reaction on the cone or unloaded alone
+        # the solver's take-off centre of mass (relative to the heel's anchor), reached by a shift D carried by the
+        # cone's weight (curves.reshaped_shift) with the push-off correction, if any
         heel_node = _point(model, side, "heel", n.q[first], np.zeros(16), np.zeros(16))[0]
         anchor = _point(model, side, "heel", q_td, v_td, a_td)[0]
         target = anchor + centre_of_mass(model, n.q[last][None])[0] - heel_node
         D = target - free(tn[-1:])[0][0]
         self.corrections["take_off_com_shift_mm"][f"TO{number}"] = [float(x * 1e3) for x in D]
 
-        shift, share = load_shaped_shift(weight, t_td, tn[-1], D, MU)
-        self.corrections["take_off_shift_cone_share"][f"TO{number}"] = share  # <= 1: the reaction stays in the cone
-
+        coefficients = self.push_off.get(f"TO{number}")
+        shift, b = curves.reshaped_shift(weight, t_td, tn[-1], D, coefficients)
+        self.corrections["take_off_shift_cone_share"][f"TO{number}"] = curves.cone_share(b, MU)  # <= 1 suffices
+        if coefficients is not None:
+            self.corrections["push_off"][f"TO{number}"] = [float(x) for x in coefficients]
         def com(t):
             return tuple(x + y for x, y in zip(free(t), shift(t), strict=True))
+
+        def reaction_room(t):
+            """Return mu R_y -+ R_x, the uncorrected peak of R_y less R_y, and R less the uncorrected R, on t [BW]."""
+            unshifted = curves.reshaped_shift(weight, t_td, tn[-1], D)[0]
+            peak = float((force(t)[:, 1] + unshifted(t)[2][:, 1]).max())
+            R = force(t) + shift(t)[2]
+            room = np.concatenate([MU * R[:, 1] - R[:, 0], MU * R[:, 1] + R[:, 0], peak - R[:, 1]]) / GRAVITY
+            return room, (shift(t)[2] - unshifted(t)[2]).ravel() / GRAVITY
+
+        self.reaction_room = reaction_room
 
         def trunk_of(x):
             return x[:, 2] + hinge_angles(model, x)[:, :3].sum(1)
@@ -390,23 +398,23 @@ def build_pieces(model, nodes: Nodes) -> _Builder:
     b.flight(0, 0.0, td)
     offset = 0.0
     for i in range(1, len(subs) - 1, 4):
+        number = f"TO{1 + (i - 1) // 4}"
+        push = curves.least_push_off(lambda c, i=i, o=offset, s=td, n=number: _stance_signs(model, nodes, i, o, s, n, c),
+                                     f"contact {number[2:]}")
+        b.push_off[number] = push  # None: the contact's truth keeps its torque signs uncorrected
         to = b.contact(i, offset, td)
         td, offset = b.flight(i + 3, offset, to)
     return b
 
 
-def sample_pieces(b: _Builder, t):
-    """q, v, a (N, 16), support and sub-phase codes (N,) of the built motion at increasing times t (N,) [s]."""
-    q, v, a = (np.empty((len(t), 16)) for _ in range(3))
-    support = np.full(len(t), Support.FLIGHT, dtype=CODE_DTYPE)
-    subphase = np.zeros(len(t), dtype=np.int8)
-    for n, (t0, t1, evaluate, mode, side) in enumerate(b.pieces):
-        lo = -np.inf if n == 0 else t0
-        rows = (t >= lo) & ((t <= t1 + 1e-12) if n == len(b.pieces) - 1 else (t < t1))
-        if not rows.any():
-            continue
-        q[rows], v[rows], a[rows] = evaluate(t[rows])
-        subphase[rows] = int(mode)
-        if side is not None:
-            support[rows] = Support.of_side(side)
-    return q, v, a, support, subphase
+def _stance_signs(model, nodes, i, offset, td, number, coefficients):
+    """:func:`jumper.synthesis.curves.least_push_off`'s torques, margins and change for one contact built afresh."""
+    scratch = _Builder(model, nodes, {number: coefficients})
+    scratch.contact(i, offset, td)
+    flat, to = scratch.events["FLAT" + number[2:]], scratch.events[number]
+    t = np.arange(flat + curves.WINDOW[0], to - curves.WINDOW[1], 1.0 / curves.RATE)
+    q, v, a, support, _ = sample_pieces(scratch, t)
+    tau = ground_truth(model, q, v, a, support)[1]
+    _, knee, ankle = (int(j) for j in LEG_JOINTS[nodes.subphases[i][2]])
+    whole = np.arange(scratch.events["TD" + number[2:]], to, 0.1 / curves.RATE)  # R is cheap: 10 kHz
+    return (tau[:, knee], -tau[:, ankle], *scratch.reaction_room(whole))

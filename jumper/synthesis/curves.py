@@ -1,10 +1,45 @@
-"""Curves of a committed motion through a solver's nodes: splines, reference rates, bumps, the reaction in its cone."""
+"""Curves of a committed motion through a solver's nodes: splines, reference rates, bumps, the reaction in its cone.
+
+The push-off correction of a contact (:func:`least_push_off`): the reaction reshaped so that the stance knee and
+ankle keep their signs.
+
+Why: the solver holds tau_knee >= 0 and tau_ankle <= 0 (+Z) only at its nodes (:mod:`jumper.synthesis.
+plausibility`), and there partly through the odd-even mode of its trapezoidal accelerations (the neck's and the
+root's node accelerations zig-zag by +-500 rad/s^2). The smooth motion through the same nodes
+(:mod:`jumper.synthesis.committed`) has the same reaction and configurations within 1 deg, yet its knee torque
+flexes by up to 56 / 61 N m (step / jump; 1 kHz grid from 5 ms after flat foot), mostly in the ball sub-phase: with
+the reaction and the pressure centre (the toe) fixed, the knee torque is the reaction's moment about the knee, and
+the free hinges move the knee too little to change it (a 0.05 rad bump on any of them: <= 2 N m; on the foot angle
+10-15 N m, but lowering the heel leaves the stretched leg out of reach). The lever is the reaction itself.
+
+The correction adds to the centre of mass's acceleration
+
+    d_ddot(t) = w(t) sum_(j=0..DEGREE) b_j s^j,   s = (t - t_td) / (t_to - t_td),   b_j (2,) [m/s^2 / (m/s^2)]
+
+with w = R_y (mu^2 - rho^2) / m the friction cone's weight (:func:`jumper.synthesis.curves.cone_reaction`): zero
+where the reaction is unloaded or on the cone, so the touch-down and take-off (R = 0) keep their zero force. b_0, b_1
+follow from d_dot(t_to) = 0 and d(t_to) = 0 (the take-off state is kept), b_2..b_DEGREE (``coefficients``) are free.
+They give the least change of the reaction (sum of squares of m d_ddot on a 10 kHz grid of the contact [BW]) with
+
+* knee extension and ankle plantar-flexion torques of the motion's ground truth >= MARGIN on a 1 kHz grid from
+  5 ms after the toe's landing to 5 ms before the take-off (:data:`WINDOW`; closer to the take-off w and so the
+  correction vanish);
+* the reaction inside the friction cone, mu R_y -+ R_x >= 0, and R_y no higher than the uncorrected contact's
+  peak, on the 10 kHz grid (so the peak checks and the filter's loss of the peak move little);
+
+found by sequential linearization: torques from the built contact (:func:`jumper.synthesis.truth.ground_truth`),
+their Jacobian by forward differences of STEP (the reaction's rows are linear: exact), the quadratic problem by
+SLSQP, at most ITERATIONS times. The angular momentum follows the reshaped reaction (its moment at the pressure
+centre), so only the lower trunk's angle at take-off changes (reported: <= 3.0 deg).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline, CubicSpline, PchipInterpolator, PPoly, make_interp_spline
+from scipy.optimize import minimize
 
+from jumper.errors import JumperError
 from jumper.model.names import LEG_JOINTS
 from jumper.synthesis.ranges import RANGES, anatomical_angles
 
@@ -207,3 +242,112 @@ class _Columns:
 
     def derivative(self):  # marks the spline interface (jumper.synthesis.motion.flight_evaluator)
         raise NotImplementedError
+
+
+DEGREE = 5
+"""Highest power of s in the correction (b_2..b_5 free: 8 coefficients)."""
+MARGIN = 15.0
+"""Torque [N m] the knee extension and ankle plantar flexion keep on the grid: a choice, 5-7 % of the contacts' peak
+knee torques, so that frames between the grid's points keep the sign too (the checks count the 100 Hz frames)."""
+WINDOW = (0.005, 0.005)
+"""Time [s] after the flat sub-phase's start and before the take-off left out of the grid (the heel-loaded instant
+and the unloading, where the correction has no authority)."""
+RATE = 1000.0
+"""Grid rate [Hz] of the torque constraints."""
+STEP = 0.5
+"""Forward-difference step of the coefficients [1]."""
+ITERATIONS = 3
+"""Most linearizations (the first one settles the committed contacts: torques within 1 N m of the linear model)."""
+
+
+def reshaped_shift(load, t0, t1, shift, coefficients=None):
+    """Return t -> (d, d_dot, d_ddot) (each (N, 2)) and b (DEGREE + 1, 2): the take-off shift plus the correction.
+
+    d_ddot = w(t) sum_j b_j s^j; with ``coefficients`` None (or zero) b_2.. = 0 and b_0, b_1 make d_dot(t1) = 0,
+    d(t1) = ``shift`` (:func:`jumper.synthesis.curves.load_shaped_shift`'s shift); otherwise b_2..b_DEGREE are
+    ``coefficients`` (2 (DEGREE - 1),) in (j, axis) order and b_0, b_1 solve the same two conditions per axis.
+
+    Parameters
+    ----------
+    load : scipy.interpolate.PPoly
+        The weight w(t) over [t0, t1] [m/s^2].
+    t0, t1 : float
+        Touch-down and take-off [s].
+    shift : array (2,)
+        Position change at t1 [m].
+    coefficients : array (2 (DEGREE - 1),), optional
+        The free coefficients [1].
+    """
+    T = t1 - t0
+    parts = [load]
+    for _ in range(DEGREE):
+        parts.append(_times_ramp(parts[-1], t0, T))
+    first = [p.antiderivative(1) for p in parts]
+    second = [p.antiderivative(2) for p in parts]
+
+    def terms(t):
+        t = np.asarray(t, dtype=float)
+        acc = np.stack([p(t) for p in parts], axis=-1)
+        vel = np.stack([f(t) - f(t0) for f in first], axis=-1)
+        pos = np.stack([s(t) - s(t0) - f(t0) * (t - t0) for s, f in zip(second, first, strict=True)], axis=-1)
+        return pos, vel, acc
+
+    pos, vel, _ = terms(np.array([t1]))
+    b = np.zeros((DEGREE + 1, 2))
+    if coefficients is not None:
+        b[2:] = np.asarray(coefficients, dtype=float).reshape(DEGREE - 1, 2)
+    rhs = np.stack([-vel[0, 2:] @ b[2:], np.asarray(shift, dtype=float) - pos[0, 2:] @ b[2:]])
+    b[:2] = np.linalg.solve(np.stack([vel[0, :2], pos[0, :2]]), rhs)
+
+    def evaluate(t):
+        return tuple(x @ b for x in terms(t))
+
+    return evaluate, b
+
+
+def cone_share(b, mu) -> float:
+    """Return 2 mu max_s (|p_x(s)| + mu |p_y(s)|) on 201 points of [0, 1]: <= 1 keeps the reaction in the cone."""
+    s = np.linspace(0.0, 1.0, 201)
+    p = (s[:, None] ** np.arange(len(b))) @ b
+    return float(2 * mu * (np.abs(p[:, 0]) + mu * np.abs(p[:, 1])).max())
+
+
+def least_push_off(torques, name):
+    """Return the coefficients (2 (DEGREE - 1),) of the least correction with both torques >= MARGIN, or None.
+
+    ``torques(coefficients)`` returns (knee extension, ankle plantar flexion) [N m], each (n,) on the grid, further
+    margins kept >= 0 (the friction cone's, mu R_y -+ R_x, and the peak's, the uncorrected peak of R_y less R_y
+    [BW]) and the correction of the reaction [BW] on a grid, whose sum of squares is minimized (it is linear in
+    the coefficients). None when the uncorrected torques already keep MARGIN. Raises ``JumperError`` naming the
+    contact ``name`` if the linearized problem has no solution or the linearization does not settle.
+    """
+    n = 2 * (DEGREE - 1)
+    c = np.zeros(n)
+
+    def margins(x):
+        knee, ankle, room, change = torques(x)
+        return np.concatenate([knee - MARGIN, ankle - MARGIN, room]), change, min(knee.min(), ankle.min())
+
+    g, _, worst = margins(c)
+    if worst >= MARGIN:
+        return None
+    for _ in range(ITERATIONS):
+        columns = [margins(c + STEP * e) for e in np.eye(n)]
+        J = np.stack([(m - g) / STEP for m, _, _ in columns], 1)
+        A = np.stack([change / STEP for _, change, _ in columns], 1)  # the correction is linear: change(0) = 0
+        res = _least_change(g - J @ c, J, A.T @ A, c)
+        if not res.success:
+            raise JumperError(f"committed motion: {name}: no push-off correction keeps the torque signs "
+                              f"({res.message})")
+        c = res.x
+        g, _, worst = margins(c)
+        if worst >= MARGIN - 1.0:
+            return c
+    raise JumperError(f"committed motion: {name}: the push-off correction did not settle (torque {worst:.1f} N m, "
+                      f"{MARGIN:g} asked)")
+
+
+def _least_change(g, J, H, start):
+    """Minimize x' H x subject to g + J x >= 0 (SLSQP from ``start``)."""
+    return minimize(lambda x: x @ H @ x, start, jac=lambda x: 2 * H @ x, method="SLSQP", options={"maxiter": 500},
+                    constraints=[{"type": "ineq", "fun": lambda x: g + J @ x, "jac": lambda x: J}])

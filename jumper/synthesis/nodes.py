@@ -95,3 +95,21 @@ class CommittedMotion:
     corrections: dict = field(default_factory=dict)
 
 
+def sample_pieces(b, t):
+    """q, v, a (N, 16), support and sub-phase codes (N,) at increasing times t (N,) [s] of built pieces.
+
+    ``b.pieces`` lists (t0, t1, evaluate, mode, side) in time order (:func:`jumper.synthesis.committed.build_pieces`).
+    """
+    q, v, a = (np.empty((len(t), 16)) for _ in range(3))
+    support = np.full(len(t), Support.FLIGHT, dtype=CODE_DTYPE)
+    subphase = np.zeros(len(t), dtype=np.int8)
+    for n, (t0, t1, evaluate, mode, side) in enumerate(b.pieces):
+        lo = -np.inf if n == 0 else t0
+        rows = (t >= lo) & ((t <= t1 + 1e-12) if n == len(b.pieces) - 1 else (t < t1))
+        if not rows.any():
+            continue
+        q[rows], v[rows], a[rows] = evaluate(t[rows])
+        subphase[rows] = int(mode)
+        if side is not None:
+            support[rows] = Support.of_side(side)
+    return q, v, a, support, subphase
