@@ -9,7 +9,7 @@ from jumper.model.vocabulary import Support, labels
 from jumper.output.coordinates import write_coordinates_mot
 from jumper.output.panels import phase_panels
 from jumper.output.playback import FILE_NAME, write_playback
-from jumper.output.tables import write_results_csv, write_results_sto
+from jumper.output.tables import write_results_csv, write_results_tables
 from jumper.recordings.markers_csv import write_markers_csv
 from jumper.recordings.writers import write_text
 from jumper.synthesis.run import PHASES, TripleJumpRun, phase_window
@@ -148,8 +148,7 @@ def write_triple_jump(run: TripleJumpRun, out_dir) -> Path:
     write_markers_csv(out / "markers.csv", data["t"], data["points"], labels(data["support"], Support),
                       comment=f"SYNTHETIC triple jump (jumper.synthesis), {settings['rate']:g} Hz, "
                               f"noise {settings['noise_mm']:g} mm")
-    write_results_csv(sol, out / "results.csv")
-    write_results_sto(sol, out / "results.sto")
+    write_results_tables(sol, out / "results.csv", out / "results.sto")
     write_coordinates_mot(sol, out / "coordinates.mot")
     for name in run.phases:
         write_phase(run, name, out / name)
