@@ -338,6 +338,29 @@ def test_second_process_writes_the_same_files(recording, tmp_path, monkeypatch):
         assert (serial / name).read_bytes() == (parallel / name).read_bytes(), name
 
 
+@pytest.mark.parametrize("caller_froze", [
+    False,  # nothing frozen before: the writer's own freeze is undone
+    True,  # the caller froze its objects: they stay frozen, the writer neither freezes nor thaws
+])
+def test_second_process_leaves_the_collector_as_it_found_it(recording, tmp_path, monkeypatch, caller_froze):
+    import gc
+    from dataclasses import replace
+
+    from jumper.output import recording as out
+
+    monkeypatch.setattr(out, "PARALLEL_FRAMES", 100)
+    monkeypatch.setattr(out.threading, "active_count", lambda: 1)  # as above: earlier tests' threads hidden
+    if caller_froze:
+        gc.freeze()
+    before = gc.get_freeze_count()
+    try:
+        out.write_recording(replace(recording, workers=2), tmp_path / "result")
+        assert gc.get_freeze_count() == before and (before > 0) == caller_froze
+    finally:
+        gc.unfreeze()
+    assert (tmp_path / "result" / "playback.npz").is_file()
+
+
 def test_no_second_process_beside_another_thread(recording, monkeypatch):
     # a process forked beside a running thread may inherit a lock that thread holds: one process then
     import threading

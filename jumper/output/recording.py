@@ -222,11 +222,14 @@ def _with_second_process(analysis: RecordingAnalysis, stage: Path, out: Path) ->
     receive, send = context.Pipe(duplex=False)
     child = context.Process(target=_child, args=(send, analysis, stage), daemon=True)
     _release_free_memory()
-    gc.freeze()  # the child's collector then leaves the parent's objects (and their pages) untouched
+    ours = gc.get_freeze_count() == 0  # a caller's own frozen objects stay frozen: only ours are thawed
+    if ours:
+        gc.freeze()  # the child's collector then leaves the parent's objects (and their pages) untouched
     try:
         child.start()
     finally:
-        gc.unfreeze()
+        if ours:
+            gc.unfreeze()
     send.close()
     try:
         write_results_tables(sol, stage / "results.csv", stage / "results.sto")
