@@ -19,7 +19,9 @@ from jumper.analysis.defaults import (
     calibration_declined,
     settings,
     smoothing_line,
+    static_scaling_applied,
     static_scaling_declined,
+    static_source,
     static_trial,
 )
 from jumper.analysis.manifest import Trial
@@ -91,16 +93,14 @@ def trial_subject(trial: Trial, model: JumperModel) -> tuple[Subject, list[str]]
     steps = settings(cutoff=trial.options["cutoff"], smoothing=trial.options["smoothing"])
     static = static_trial(trial.markers, trial.mapping)
     declined = static_scaling_declined(static, steps, trial.model is not None, trial.mass is not None)
-    if trial.model is not None:
-        subject = Subject.of_model(model, "the model file's links (the manifest's model)")
-    elif declined is None and static is not None:
-        subject = Subject.of_model(model, f"static scaling from {static.name} (jumper model scale --static), "
-                                          f"{trial.mass:g} kg")
+    if declined is None:
+        assert static is not None  # static_scaling_declined applies the scaling only with a static trial
+        subject, first = Subject.of_model(model, static_source(static, trial.mass)), static_scaling_applied(static)
+    elif trial.model is not None:
+        subject, first = Subject.of_model(model, "the model file's links (the manifest's model)"), declined
     else:
-        subject = Subject.of_model(model, f"mass/height of the manifest, de Leva (1996) scaling ({trial.sex})",
-                                   trial.height)
-    first = declined if declined is not None or static is None else (
-        f"static scaling: applied, segment lengths from {static.name}")
+        subject, first = Subject.of_model(model, f"mass/height of the manifest, de Leva (1996) scaling "
+                                                 f"({trial.sex})", trial.height), declined
     return subject, [first, calibration_declined(), smoothing_line(steps)]
 
 

@@ -119,9 +119,18 @@ def static_scaled(markers_path, mapping_path, mass, sex, folder) -> PreparedMode
     path = write_urdf(scaled, Path(folder) / "subject.urdf")
     muscles = write_scaled_muscles(scaled, path)
     jm = load_model(path)
-    subject = Subject.of_model(jm, f"static scaling from {static.name} (jumper model scale --static), {mass:g} kg")
-    return PreparedModel(jm, subject, [f"static scaling: applied, segment lengths from {static.name}"],
-                         files=[path] + ([muscles] if muscles else []))
+    subject = Subject.of_model(jm, static_source(static, mass))
+    return PreparedModel(jm, subject, [static_scaling_applied(static)], files=[path] + ([muscles] if muscles else []))
+
+
+def static_source(static: Path, mass) -> str:
+    """Return where a statically scaled subject's body came from (the quality report's subject line)."""
+    return f"static scaling from {static.name} (jumper model scale --static), {mass:g} kg"
+
+
+def static_scaling_applied(static: Path) -> str:
+    """Return the summary line of a static scaling applied from the trial ``static``."""
+    return f"static scaling: applied, segment lengths from {static.name}"
 
 
 def flight_calibrated(prepared: PreparedModel, markers_path, mapping_path, forces_path, cutoff, folder,
