@@ -138,14 +138,16 @@ def test_check_cutoff_needs_a_fast_enough_record(rate, message):
 
 
 @pytest.mark.parametrize(("seed", "free"), [
-    (0, None),  # no push-off correction: the take-off shift alone, as curves.load_shaped_shift gives it
+    (0, None),  # no push-off correction: the take-off shift alone, against its two conditions solved by quadrature
     (1, np.array([3.0, -1.0, 0.5, 2.0, -4.0, 1.0, 0.2, -0.3])),  # a correction on both axes
     (2, np.array([-20.0, 0.0, 40.0, 0.0, -30.0, 0.0, 5.0, 0.0])),  # large, horizontal only
 ])
 def test_push_off_correction_keeps_the_take_off_state(seed, free):
     # whatever the free coefficients, b_0 and b_1 put the shift at the take-off with no velocity change there, and
     # the acceleration vanishes at the unloaded ends (the weight does): exact antiderivatives, so to round-off
-    from jumper.synthesis.curves import cone_reaction, load_shaped_shift, reshaped_shift
+    from scipy.integrate import quad
+
+    from jumper.synthesis.curves import cone_reaction, reshaped_shift
 
     rng = np.random.default_rng(seed)
     t = np.sort(rng.uniform(0.0, 0.2, 12))
@@ -157,10 +159,19 @@ def test_push_off_correction_keeps_the_take_off_state(seed, free):
     d, d_dot, d_ddot = evaluate(np.array([t[0], t[-1]]))
     assert np.abs(d[0]).max() < 1e-15 and np.abs(d_dot).max() < 1e-12 and np.abs(d[1] - shift).max() < 1e-12
     assert np.abs(d_ddot).max() < 1e-12
-    if free is None:
-        dense = np.linspace(t[0], t[-1], 101)
-        reference, _ = load_shaped_shift(weight, t[0], t[-1], shift, 0.8)
-        assert np.allclose(evaluate(dense)[2], reference(dense)[2], rtol=1e-9, atol=1e-12)
+    if free is None:  # d_ddot = w (b_0 + b_1 s): int w (b_0 + b_1 s) dt = 0, int (t1 - t) w (b_0 + b_1 s) dt = shift
+        t0, t1 = t[0], t[-1]
+
+        def integral(g):  # adaptive quadrature, breaking at the weight's knots (relative error ~1e-13)
+            return quad(g, t0, t1, points=t[1:-1], limit=400, epsabs=0.0, epsrel=1e-13)[0]
+
+        s = [lambda x: 1.0, lambda x: (x - t0) / (t1 - t0)]
+        A = np.array([[integral(lambda x, k=k: float(weight(x)) * s[k](x)) for k in (0, 1)],
+                      [integral(lambda x, k=k: (t1 - x) * float(weight(x)) * s[k](x)) for k in (0, 1)]])
+        b01 = np.linalg.solve(A, np.stack([np.zeros(2), shift]))  # rows b_0, b_1; columns x, y
+        dense = np.linspace(t0, t1, 101)
+        expected = weight(dense)[:, None] * (b01[0] + b01[1] * ((dense - t0) / (t1 - t0))[:, None])
+        assert np.allclose(evaluate(dense)[2], expected, rtol=1e-9, atol=1e-12)
     else:
         assert np.array_equal(b[2:].ravel(), free)
 
@@ -203,7 +214,7 @@ def test_least_push_off_names_the_contact_it_cannot_correct():
 def test_cone_reaction_stays_in_the_cone_and_the_shift_lands(seed):
     # PCHIP does not overshoot its nodes, so |rho(t)| <= mu and R_x = rho R_y stays in the cone; the shift carried
     # by the weight w = R_y (mu^2 - rho^2) meets its four end conditions to round-off of the exact antiderivatives
-    from jumper.synthesis.curves import cone_reaction, load_shaped_shift
+    from jumper.synthesis.curves import cone_reaction, reshaped_shift
 
     rng = np.random.default_rng(seed)
     t = np.sort(rng.uniform(0.0, 0.2, 12))
@@ -216,7 +227,7 @@ def test_cone_reaction_stays_in_the_cone_and_the_shift_lands(seed):
     f = force(dense)
     assert np.all(np.abs(f[:, 0]) <= 0.8 * f[:, 1] + 1e-12 * R_y.max()) and f[:, 1].min() >= -1e-12 * R_y.max()
     assert weight(dense).min() >= -1e-12 * R_y.max()
-    shift, _ = load_shaped_shift(weight, t[0], t[-1], np.array([0.004, -0.002]), 0.8)
+    shift, _ = reshaped_shift(weight, t[0], t[-1], np.array([0.004, -0.002]))
     d, d_dot, d_ddot = shift(np.array([t[0], t[-1]]))
     assert np.abs(d[0]).max() < 1e-15 and np.abs(d_dot).max() < 1e-12 and np.abs(d[1] - [0.004, -0.002]).max() < 1e-12
     assert np.abs(d_ddot).max() < 1e-12  # the weight vanishes at the unloaded ends

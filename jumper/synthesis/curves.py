@@ -113,7 +113,7 @@ def cone_reaction(t, R_x, R_y, mu):
     not overshoot its nodes, so |R_x| <= mu R_y at every instant (interpolating R_x and R_y apart needed up to 0.84
     just before the step's take-off). The weight w = R_y (mu^2 - rho^2) >= 0 vanishes where the reaction is on the
     cone or unloaded: a change of the reaction by w (p_x, p_y) keeps it inside whenever |p_x| + mu |p_y| <= 1 / (2 mu)
-    (:func:`load_shaped_shift`).
+    (:func:`reshaped_shift`, :func:`cone_share`).
 
     Parameters
     ----------
@@ -141,48 +141,6 @@ def cone_reaction(t, R_x, R_y, mu):
     cone.c *= -1.0
     cone.c[-1] += mu * mu
     return PPoly(c, t), product(vertical, cone)
-
-
-def load_shaped_shift(load, t0, t1, shift, mu):
-    """Return (t -> (d, d_dot, d_ddot), each (N, 2), cone share): a shift of the centre of mass carried by ``load``.
-
-    d_ddot(t) = w(t) (alpha + beta s), s = (t - t0) / (t1 - t0), w = ``load`` (a scalar PPoly >= 0 [m/s^2]);
-    d and d_dot are zero at t0, d_dot(t1) = 0 and d(t1) = ``shift`` (2,) [m]: per axis int w (alpha + beta s) dt = 0
-    and int (t1 - t) w (alpha + beta s) dt = shift, two linear equations. With w from :func:`cone_reaction` the
-    reaction changes by m w (alpha + beta s): nothing where it is on the friction cone or unloaded, and it stays
-    inside the cone where the share 2 mu max_s (|alpha_x + beta_x s| + mu |alpha_y + beta_y s|) <= 1.
-
-    Parameters
-    ----------
-    load : scipy.interpolate.PPoly
-        The weight w(t) over [t0, t1] [m/s^2].
-    t0, t1 : float
-        Touch-down and take-off [s].
-    shift : array (2,)
-        Position change at t1 [m].
-    mu : float
-        Friction coefficient of the cone (for the share).
-    """
-    T = t1 - t0
-    parts = [load, _times_ramp(load, t0, T)]
-    first = [p.antiderivative(1) for p in parts]
-    second = [p.antiderivative(2) for p in parts]
-
-    def terms(t):
-        t = np.asarray(t, dtype=float)
-        acc = np.stack([p(t) for p in parts], axis=-1)
-        vel = np.stack([f(t) - f(t0) for f in first], axis=-1)
-        pos = np.stack([s(t) - s(t0) - f(t0) * (t - t0) for s, f in zip(second, first, strict=True)], axis=-1)
-        return pos, vel, acc
-
-    pos, vel, _ = terms(np.array([t1]))
-    coef = np.linalg.solve(np.stack([vel[0], pos[0]]), np.stack([np.zeros(2), np.asarray(shift, dtype=float)]))
-
-    def evaluate(t):
-        return tuple(x @ coef for x in terms(t))
-
-    share = 2 * mu * max(float(abs(coef[0, 0] + coef[1, 0] * x) + mu * abs(coef[0, 1] + coef[1, 1] * x)) for x in (0, 1))
-    return evaluate, share
 
 
 def monotone(t, y, start, end):
@@ -263,8 +221,9 @@ ITERATIONS = 3
 def reshaped_shift(load, t0, t1, shift, coefficients=None):
     """Return t -> (d, d_dot, d_ddot) (each (N, 2)) and b (DEGREE + 1, 2): the take-off shift plus the correction.
 
-    d_ddot = w(t) sum_j b_j s^j; with ``coefficients`` None (or zero) b_2.. = 0 and b_0, b_1 make d_dot(t1) = 0,
-    d(t1) = ``shift`` (:func:`jumper.synthesis.curves.load_shaped_shift`'s shift); otherwise b_2..b_DEGREE are
+    d_ddot = w(t) sum_j b_j s^j, s = (t - t0) / (t1 - t0), with d and d_dot zero at t0. With ``coefficients`` None
+    (or zero) b_2.. = 0 and b_0, b_1 make d_dot(t1) = 0 and d(t1) = ``shift``: per axis int w (b_0 + b_1 s) dt = 0
+    and int (t1 - t) w (b_0 + b_1 s) dt = shift, the take-off shift alone; otherwise b_2..b_DEGREE are
     ``coefficients`` (2 (DEGREE - 1),) in (j, axis) order and b_0, b_1 solve the same two conditions per axis.
 
     Parameters
