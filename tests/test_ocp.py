@@ -38,6 +38,7 @@ from jumper.model.loading import GRAVITY, load_model
 from jumper.model.names import LEG_JOINTS, LEG_SEGMENTS
 from jumper.model.vocabulary import SUPPORT_LABELS, Status, Support
 from jumper.synthesis import phases
+from jumper.synthesis.between_nodes import hermite_midpoint
 from jumper.synthesis.contact_checks import foot_landmarks
 from jumper.synthesis.limits import MU, RATE, SPINE_RANGE, torque_bounds
 from jumper.synthesis.moment_arms import FIT_ERROR, exact_moment_arms
@@ -199,6 +200,28 @@ def test_joints_within_their_ranges(solved):
         if name in SPINE_RANGE:
             lo, hi = np.radians(SPINE_RANGE[name])
             assert lo - ANGLE_EPS <= phi[:, j].min() and phi[:, j].max() <= hi + ANGLE_EPS, name
+
+
+def _midpoints(x):
+    """Each interval's Hermite midpoint configuration (jumper.synthesis.between_nodes) from the JSON's nodes."""
+    h = np.diff(x["t"])[:, None]
+    return hermite_midpoint(x["q"][:-1], x["v"][:-1], x["q"][1:], x["v"][1:], h)
+
+
+def test_joints_within_their_ranges_between_nodes(solved, eps):
+    # between_nodes: the ranges hold at each interval's Hermite midpoint too (general constraints: to EPS rad)
+    model, _, x = solved
+    for name, angle in anatomical_angles(model, _midpoints(x)).items():
+        lo, hi = RANGES[name.split("_", 1)[1]]
+        assert np.radians(lo) - eps - ROUND <= np.radians(angle.min()), name
+        assert np.radians(angle.max()) <= np.radians(hi) + eps + ROUND, name
+
+
+def test_swing_foot_above_the_runway_between_nodes(solved, eps):
+    # the left foot swings through the whole solve: its landmarks stay up at every Hermite midpoint (to EPS m)
+    model, _, x = solved
+    marks = foot_landmarks(model, _midpoints(x), "left")
+    assert min(marks[p][:, 1].min() for p in ("heel", "P", "toe")) >= -eps - ROUND
 
 
 def test_torques_and_their_rates_within_bounds(solved, eps):

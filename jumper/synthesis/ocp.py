@@ -26,8 +26,10 @@ speed without any force); in flight c_dot is then exactly linear, L constant, an
 Constraints besides the contacts of :mod:`jumper.synthesis.contact_modes`: the joint ranges, torque bounds and
 torque-rate bound |tau_{k+1} - tau_k| <= RATE TAU_MAX h of :mod:`jumper.synthesis.limits` (at contact nodes the
 supporting leg's hip, knee and ankle torques are instead those of its nine muscles, stresses in [0.01, 0.5] MPa:
-:mod:`jumper.synthesis.muscles`), the lower trunk within
-TRUNK_TILT of vertical; the tasks of :mod:`jumper.synthesis.phases`: the first heel on the board (x = 0), the
+:mod:`jumper.synthesis.muscles`), the lower trunk within TRUNK_TILT of vertical, the joint ranges and the runway
+clearance of every foot not on the ground also at each interval's Hermite midpoint (``Settings.between_nodes``;
+:mod:`jumper.synthesis.between_nodes`); the tasks of :mod:`jumper.synthesis.phases`: the first heel on the board
+(x = 0), the
 centre of mass there at BOARD_SPEED +- 0.1 m/s and BOARD_VY +- VY_TOLERANCE, at each take-off SPEED_LOSS +-
 SPEED_LOSS_TOLERANCE slower, rising within the contact's TAKEOFF_VY window, with its angular momentum in
 TAKEOFF_MOMENTUM, and each contact's time in its window; the stance knee flexion bound and the knee / ankle torque
@@ -66,6 +68,7 @@ from jumper.errors import JumperError
 from jumper.model.loading import GRAVITY, load_model
 from jumper.model.names import LEG_JOINTS
 from jumper.synthesis import phases
+from jumper.synthesis.between_nodes import midpoint_constraints
 from jumper.synthesis.contact_modes import (
     Constraints,
     check_sole,
@@ -115,7 +118,10 @@ class Weights:
 
 @dataclass(frozen=True)
 class Settings:
-    """Solver settings: IPOPT tolerance on the scaled problem, constraint tolerance, iteration limit, log level."""
+    """Solver settings: IPOPT tolerance on the scaled problem, constraint tolerance, iteration limit, log level.
+
+    ``between_nodes`` adds the ranges and runway clearance at the intervals' Hermite midpoints (module docstring).
+    """
 
     tol: float = 1e-6
     constr_viol_tol: float = 1e-6
@@ -125,6 +131,7 @@ class Settings:
     distance: tuple[float, float] | None = None
     plausible: bool = True
     staged: bool = False
+    between_nodes: bool = True
 
 
 def _hinges(model, q):
@@ -151,9 +158,11 @@ class _Problem:
         sign = np.asarray(model.hinge_sign, dtype=float)
         tau_max = torque_bounds(model)
         lo, hi = joint_bounds(model)
+        ranges = []
         for j in range(13):  # q = sign * phi
             a, b = sorted((sign[j] * lo[j], sign[j] * hi[j]))
             cons.between("joint ranges", a, self.Q[int(pin_index[j]), :], b)
+            ranges.append((int(pin_index[j]), a, b))
         for i, s in enumerate(schedule.subphases):
             cons.between("sub-phase durations", s.duration[0], self.T[i], s.duration[1])
         h = [self.T[i] / s.intervals for i, s in enumerate(schedule.subphases) for _ in range(s.intervals)]
@@ -212,6 +221,8 @@ class _Problem:
             cons.between("torque rate", -h[k], step, h[k])
             effort += h[k] / 2 * (self.node_effort[k] + self.node_effort[k + 1])
             smooth += ca.sumsqr(step) / h[k]
+        if settings.between_nodes:
+            midpoint_constraints(cons, model, self.feet, schedule, self.Q, self.V, h, ranges)
         wiggle = sum(ca.sumsqr(self.F[:, k + 1] - 2 * self.F[:, k] + self.F[:, k - 1]) for k in range(1, N - 1))
         self.losses: list = []
         self.distance_term = ca.MX(0)
