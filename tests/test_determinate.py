@@ -228,3 +228,21 @@ def test_long_inputs_are_processed_in_chunks(model, monkeypatch):
         # equal up to round-off: batched BLAS sums in another order when the batch size changes
         assert np.allclose(getattr(whole, name), getattr(parts, name), rtol=1e-10, atol=1e-8, equal_nan=True), name
     assert np.array_equal(parts.status, whole.status) and np.array_equal(parts.support, support_codes(support, 7))
+
+
+@pytest.mark.parametrize("trailing", [(), (2,)])  # moments (N, 14) and forces (N, 14, 2)
+def test_subtree_sums_are_the_subtree_product_frame_by_frame(model, trailing):
+    # identity: subtree_sums(x) = model.subtree @ x, to the round-off of a 14-term sum (14 eps of sum |x|);
+    # and each frame's bits do not depend on the frames beside it (a slice's sums are the sums' slice)
+    from jumper.dynamics.determinate import subtree_sums
+
+    rng = np.random.default_rng(11)
+    x = rng.normal(scale=500.0, size=(241, 14, *trailing))
+    kept = x.copy()
+    y = subtree_sums(model, x)
+    assert np.array_equal(x, kept)  # the input is left as it was
+    ref = np.einsum("kj,nj...->nk...", model.subtree, x)
+    bound = 14 * np.finfo(float).eps * np.einsum("kj,nj...->nk...", model.subtree, np.abs(x))
+    assert np.all(np.abs(y - ref) <= bound)
+    for lo, hi in ((0, 1), (37, 74), (200, 241)):
+        assert np.array_equal(subtree_sums(model, x[lo:hi]), y[lo:hi])

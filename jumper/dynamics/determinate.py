@@ -93,6 +93,19 @@ def segment_loads(model, p_ddot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return model.masses[None, :, None] * a, model.inertias * p_ddot[:, 2::3]
 
 
+def subtree_sums(model, x: np.ndarray) -> np.ndarray:
+    """Return y with y[:, k] = sum of x[:, i] over segment k and the segments beyond it: ``model.subtree`` @ x.
+
+    x (N, 14, ...). Summed from the feet and hands up to the head, one elementwise addition per segment, so each
+    frame's sums do not depend on the other frames: a matrix product's kernel blocks rows by the array's length
+    (OpenBLAS on AMD EPYC gave the last bit of a frame differently in a 37-frame and a 240-frame call).
+    """
+    y = np.array(x, dtype=float, copy=True)
+    for k in range(y.shape[1] - 1, 0, -1):
+        y[:, model.parent[k]] += y[:, k]
+    return y
+
+
 def generalized_forces(model, O, C, F, N) -> np.ndarray:
     """Q = D^T (M p_ddot - f_g) (N, 16): base force, moment about T, then hinge moments in paper order (+Z).
 
@@ -102,8 +115,8 @@ def generalized_forces(model, O, C, F, N) -> np.ndarray:
         :func:`segment_loads`.
     """
     moment_origin = cross(C, F) + N  # moment of each segment's load about the world origin
-    SF = model.subtree @ F  # (14, 14) @ (N, 14, 2); 20x faster than the equivalent einsum, and threads overlap
-    Sm = moment_origin @ model.subtree.T
+    SF = subtree_sums(model, F)  # model.subtree @ F, summed up the tree
+    Sm = subtree_sums(model, moment_origin)
     Q = np.empty((len(F), 3 + N_HINGES))
     Q[:, 0:2] = SF[:, 0]
     Q[:, 2:] = Sm - cross(O, SF)  # moment about each segment's proximal joint (T for the head)
