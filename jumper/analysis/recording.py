@@ -210,7 +210,7 @@ def analyze_recording(model, markers_path, mapping_path=None, forces_path=None, 
     p, p_ddot = coordinates_from_points(model, t, points, cutoff, smoothing, file=markers_path)
     wrenches = foot_wrenches(plates, owners, contact_points(model, p))
     md = measured_dynamics(model, p, p_ddot, wrenches)
-    total = sum(pl["force"] for pl in plates)
+    total = np.add.reduce([pl["force"] for pl in plates])
     loaded = schedule != Support.FLIGHT
     match = plates_match(t, total[:, 1], md.kinematic_force[:, 1], model.weight, loaded)
     if check_forces:

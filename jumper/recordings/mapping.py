@@ -279,7 +279,7 @@ def _point(markers, ref: Reference, where: str) -> np.ndarray:
             raise JumperError(f"{where}: marker {label!r} is not in the recording")
     if len(names) == 1:
         return markers[names[0]]
-    return sum(w * markers[label] for label, w in zip(names, weights, strict=True))
+    return np.add.reduce([w * markers[label] for label, w in zip(names, weights, strict=True)])
 
 
 def _bell_hip(markers2d, lateral, rule, where):
