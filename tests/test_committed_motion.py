@@ -315,13 +315,21 @@ def test_markers_file_is_the_motion(model, rate):
     assert list(support) == [Support(int(c)).label for c in data["support"]]
 
 
+REBUILT = {"q": 1e-8, "v": 1e-8 / 0.01, "a": 1e-8 / 0.01**2}
+"""How closely a rebuild on another machine gives the shipped motion [rad or m, /s, /s^2]. The construction iterates
+(the push-off's SLSQP, Newton and Picard loops), so on another CPU's BLAS kernels it agrees to its stopping rules,
+not to round-off: 3.2e-9 / 4.3e-8 / 2.3e-6 measured on AMD EPYC against the machine that wrote the files. q to 1e-8,
+a fifth of the markers' rounding (0.5e-7 m), so both builds write the same markers to within one rounding step; v
+and a to the same 1e-8 over the 100 Hz record's step (1 / dt, 1 / dt^2)."""
+
+
 def test_files_are_what_the_code_builds_from_the_nodes(model, data):
-    # deterministic construction: the shipped 100 Hz motion is committed_motion(nodes) to round-off
+    # deterministic construction: the shipped 100 Hz motion is committed_motion(nodes) to REBUILT
     nodes, _ = read_nodes(model)
     motion = committed_motion(model, nodes, 100.0)
     assert np.array_equal(motion.support, data["support"]) and np.array_equal(motion.subphase, data["subphase"])
     for key in ("q", "v", "a"):
-        assert np.abs(getattr(motion, key) - data[key]).max() < 1e-9, key
+        assert np.abs(getattr(motion, key) - data[key]).max() < REBUILT[key], key
 
 
 def test_flights_are_exactly_ballistic_and_contacts_follow_newton(model, data):
@@ -384,7 +392,7 @@ def test_rebuild_for_another_file_of_the_same_subject(model, data, tmp_path):
     other = tmp_path / model.urdf_path.name
     other.write_text(model.urdf_path.read_text(encoding="utf-8") + "\n", encoding="utf-8")
     again = rebuild(load_model(other), 100.0)
-    assert np.abs(again["q"] - data["q"]).max() < 1e-9  # round-off of the construction (files carry 17 digits)
+    assert np.abs(again["q"] - data["q"]).max() < REBUILT["q"]  # the construction's reproducibility (REBUILT)
     assert np.abs(again["truth_ground_reaction"] - data["truth_ground_reaction"]).max() < 1e-6 * model.weight
 
 
