@@ -41,6 +41,8 @@ def midpoint_constraints(cons, model, feet, schedule, Q, V, h, ranges) -> None:
     ----------
     cons : jumper.synthesis.contact_modes.Constraints
         Where the constraints go (labels "joint ranges (midpoints)", "runway clearance (midpoints)").
+    model : JumperModel
+        The jumper (its feet's landmarks are in ``feet``).
     feet : dict
         :func:`jumper.synthesis.contact_modes.foot_functions` (per side: landmark positions of q).
     schedule : jumper.synthesis.phases.Schedule
