@@ -224,6 +224,20 @@ def test_swing_foot_above_the_runway_between_nodes(solved, eps):
     assert min(marks[p][:, 1].min() for p in ("heel", "P", "toe")) >= -eps - ROUND
 
 
+def test_jerk_term_is_bounded_by_the_objective(solved):
+    # every term of the objective is >= 0, so the jerk term computed from the nodes, w_j / T sum_k |da_k / JERK_SCALE|^2
+    # / h_k over the 13 hinge rows, cannot exceed the optimal objective IPOPT reports (to its tolerance 1e-6 x 10)
+    from jumper.synthesis.ocp import JERK_SCALE, Weights
+
+    _, out, x = solved
+    h = np.diff(x["t"])
+    da = np.diff(x["a"][:, 3:], axis=0) / JERK_SCALE
+    term = Weights().jerk * ((da**2).sum(axis=1) / h).sum() / (x["t"][-1] - x["t"][0])
+    assert 0.0 < term <= out["stats"]["objective"] + 1e-5
+    # what the term buys: no hinge's node acceleration zig-zags beyond a few thousand rad/s^2 (2e4 without it)
+    assert np.abs(x["a"][:, 3:]).max() < 5e3
+
+
 def test_torques_and_their_rates_within_bounds(solved, eps):
     model, _, x = solved
     tau_max = torque_bounds(model)

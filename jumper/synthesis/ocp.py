@@ -37,11 +37,12 @@ signs of :mod:`jumper.synthesis.plausibility`, and (``Settings.distance``, as :f
 the estimated distance near the middle of its window (a penalty: a window as a constraint left IPOPT without
 progress for 150 iterations).
 
-Objective (weights in :class:`Weights`, defaults w_e = 1, w_s = 0.01, w_f = 0.1, w_t = 0.2, w_l = w_c = w_d = 1; each
+Objective (weights in :class:`Weights`, defaults w_e = 1, w_s = 0.01, w_f = 0.1, w_t = 0.2, w_l = w_c = w_d = w_j = 1; each
 term dimensionless)::
 
     J = w_e / T sum_k h/2 (e_k + e_{k+1}),  e_k = sum_j (tau_kj / TAU_MAX_j)^2 (muscles.py)   effort
       + w_s / T sum_k h sum_j ((tau_{k+1,j} - tau_kj) / (RATE TAU_MAX_j h))^2              torque smoothness
+      + w_j / T sum_k sum_j ((a_{k+1,j} - a_kj) / JERK_SCALE)^2 / h   (the 13 hinges)         jerk
       + w_f sum_k |F_{k+1} - 2 F_k + F_{k-1}|^2 / G^2                                 force curvature
       + w_t mean_k ((|phi_k - phi_ref,k|^2 + (theta_trunk,k - TRUNK_ANGLE)^2) / 14) / (0.1 rad)^2   technique
       + w_l sum_c ((loss_c - SPEED_LOSS) / SPEED_LOSS_TOLERANCE)^2                       published speed loss
@@ -51,6 +52,8 @@ term dimensionless)::
 with T the total time, phi the 13 hinge angles [rad] and phi_ref the technique keyframes at the nodes
 (:mod:`jumper.synthesis.guess`). The curvature term removes the trapezoidal rule's odd-even mode: a_k + (-1)^k
 M^-1 J^T dF with F_k + (-1)^k dF changes neither q nor v nor the torques, so without it the node forces zig-zag.
+The jerk term does the same for the hinges the effort barely sees (the swinging ankle, whose node accelerations
+zig-zagged by 3e4 rad/s^2 and whose rebuilt take-off rate then missed the node's by 25 rad/s).
 """
 
 from __future__ import annotations
@@ -102,6 +105,11 @@ from jumper.synthesis.plausibility import contact_time_penalty, landing_x, speed
 from jumper.synthesis.solution import A_SCALE, OcpSolution, collect, to_json
 from jumper.synthesis.symbolic import symbolic_model
 
+JERK_SCALE = 1e5
+"""Hinge jerk [rad/s^3] that costs as much as the effort of one torque at its bound: above a real motion's (~1e4)
+and below the trapezoidal odd-even mode's (the swinging ankle's node accelerations zig-zag by 3e4 rad/s^2 over
+10-50 ms: ~1e6)."""
+
 
 @dataclass(frozen=True)
 class Weights:
@@ -114,6 +122,7 @@ class Weights:
     contact_time: float = CONTACT_TIME_WEIGHT
     distance: float = 1.0
     force_curvature: float = 0.1
+    jerk: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -202,7 +211,7 @@ class _Problem:
                 sigma = self.Sigma[:, self.column[k]]
                 cons.equal("muscle torques", muscle_torque_rows(model, arms, side, q, sigma, self.Tau[:, k], tau_max))
         self.node_effort = [self._effort(k) for k in range(N)]
-        effort, smooth = ca.MX(0), ca.MX(0)
+        effort, smooth, jerk = ca.MX(0), ca.MX(0), ca.MX(0)
         flying = [s.mode == Mode.FLIGHT for s in schedule.subphases for _ in range(s.intervals)]
         for k in range(N - 1):
             dq = self.Q[:, k + 1] - self.Q[:, k] - h[k] / 2 * (self.V[:, k] + self.V[:, k + 1])
@@ -221,6 +230,7 @@ class _Problem:
             cons.between("torque rate", -h[k], step, h[k])
             effort += h[k] / 2 * (self.node_effort[k] + self.node_effort[k + 1])
             smooth += ca.sumsqr(step) / h[k]
+            jerk += ca.sumsqr(A_SCALE * (self.A[3:, k + 1] - self.A[3:, k]) / JERK_SCALE) / h[k]
         if settings.between_nodes:
             midpoint_constraints(cons, model, self.feet, schedule, self.Q, self.V, h, ranges)
         wiggle = sum(ca.sumsqr(self.F[:, k + 1] - 2 * self.F[:, k] + self.F[:, k - 1]) for k in range(1, N - 1))
@@ -232,7 +242,8 @@ class _Problem:
             stance_constraints(cons, model, schedule, self.Q, self.Tau)
         total = ca.sum1(self.T)
         tracking = self._tracking()
-        opti.minimize((weights.effort * effort + weights.smoothness * smooth) / total + weights.tracking * tracking
+        opti.minimize((weights.effort * effort + weights.smoothness * smooth + weights.jerk * jerk) / total
+                      + weights.tracking * tracking
                       + weights.force_curvature * wiggle + weights.speed_loss * speed_loss_penalty(self.losses)
                       + weights.contact_time * contact_time_penalty([c.kind for c in schedule.contacts], self.spans)
                       + weights.distance * self.distance_term)
