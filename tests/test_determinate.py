@@ -246,3 +246,13 @@ def test_subtree_sums_are_the_subtree_product_frame_by_frame(model, trailing):
     assert np.all(np.abs(y - ref) <= bound)
     for lo, hi in ((0, 1), (37, 74), (200, 241)):
         assert np.array_equal(subtree_sums(model, x[lo:hi]), y[lo:hi])
+
+
+def test_a_model_whose_parents_come_after_their_children_is_refused(model):
+    # the tree sums rely on parents first: a hand-built model that breaks the order is refused by name
+    import dataclasses
+
+    parent = np.array(model.parent).copy()
+    parent[1] = 5
+    with pytest.raises(jumper.JumperError, match="each parent must come before its child"):
+        dataclasses.replace(model, parent=parent)

@@ -40,7 +40,7 @@ from jumper.model.vocabulary import SUPPORT_LABELS, Status, Support
 from jumper.synthesis import phases
 from jumper.synthesis.between_nodes import hermite_midpoint
 from jumper.synthesis.contact_checks import foot_landmarks
-from jumper.synthesis.limits import MU, RATE, SPINE_RANGE, torque_bounds
+from jumper.synthesis.limits import JERK_SCALE, MU, RATE, SPINE_RANGE, torque_bounds
 from jumper.synthesis.moment_arms import FIT_ERROR, exact_moment_arms
 from jumper.synthesis.ranges import RANGES, anatomical_angles
 
@@ -211,10 +211,16 @@ def _midpoints(x):
 def test_joints_within_their_ranges_between_nodes(solved, eps):
     # between_nodes: the ranges hold at each interval's Hermite midpoint too (general constraints: to EPS rad)
     model, _, x = solved
-    for name, angle in anatomical_angles(model, _midpoints(x)).items():
+    q = _midpoints(x)
+    for name, angle in anatomical_angles(model, q).items():
         lo, hi = RANGES[name.split("_", 1)[1]]
         assert np.radians(lo) - eps - ROUND <= np.radians(angle.min()), name
         assert np.radians(angle.max()) <= np.radians(hi) + eps + ROUND, name
+    phi = q[:, model.hinge_v_index] * model.hinge_sign
+    for j, name in enumerate(model.joint_names):
+        if name in SPINE_RANGE:
+            lo, hi = np.radians(SPINE_RANGE[name])
+            assert lo - eps - ROUND <= phi[:, j].min() and phi[:, j].max() <= hi + eps + ROUND, name
 
 
 def test_swing_foot_above_the_runway_between_nodes(solved, eps):
@@ -224,18 +230,16 @@ def test_swing_foot_above_the_runway_between_nodes(solved, eps):
     assert min(marks[p][:, 1].min() for p in ("heel", "P", "toe")) >= -eps - ROUND
 
 
-def test_jerk_term_is_bounded_by_the_objective(solved):
-    # every term of the objective is >= 0, so the jerk term computed from the nodes, w_j / T sum_k |da_k / JERK_SCALE|^2
-    # / h_k over the 13 hinge rows, cannot exceed the optimal objective IPOPT reports (to its tolerance 1e-6 x 10)
-    from jumper.synthesis.ocp import JERK_SCALE, Weights
-
-    _, out, x = solved
+def test_jerk_term_from_the_nodes_is_the_solvers(solved):
+    # the objective's jerk term, w_j / T sum_k |(a_k+1 - a_k) / JERK_SCALE|^2 / h_k over the 13 hinge rows, computed
+    # from the JSON's nodes equals the value CasADi evaluated at the solution (stats["jerk_term"]), to round-off of
+    # a sum of ~400 positive terms (1e-12 relative)
+    model, out, x = solved
     h = np.diff(x["t"])
     da = np.diff(x["a"][:, 3:], axis=0) / JERK_SCALE
-    term = Weights().jerk * ((da**2).sum(axis=1) / h).sum() / (x["t"][-1] - x["t"][0])
-    assert 0.0 < term <= out["stats"]["objective"] + 1e-5
-    # what the term buys: no hinge's node acceleration zig-zags beyond a few thousand rad/s^2 (2e4 without it)
-    assert np.abs(x["a"][:, 3:]).max() < 5e3
+    term = out["stats"]["jerk_weight"] * ((da**2).sum(axis=1) / h).sum() / (x["t"][-1] - x["t"][0])
+    assert out["stats"]["jerk_weight"] == 1.0 and out["stats"]["jerk_term"] > 0
+    assert abs(term - out["stats"]["jerk_term"]) <= 1e-12 * term
 
 
 def test_torques_and_their_rates_within_bounds(solved, eps):

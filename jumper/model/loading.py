@@ -117,7 +117,10 @@ class JumperModel:
 
     def __post_init__(self):
         # subtree[k, i] = 1 if segment i is segment k or lies beyond it; path_to[i, k] = 1 if k is on the way
-        # from the head to i (k's proximal joint is crossed), i.e. path_to = subtree.T
+        # from the head to i (k's proximal joint is crossed), i.e. path_to = subtree.T. Parents come before their
+        # children (the tree sums of dynamics.determinate.subtree_sums rely on it)
+        if any(not -1 <= int(self.parent[k]) < k for k in range(N_SEGMENTS)):
+            raise JumperError(f"segment parents {list(self.parent)}: each parent must come before its child")
         sub = np.zeros((N_SEGMENTS, N_SEGMENTS))
         for i in range(N_SEGMENTS):
             k = i

@@ -4,8 +4,8 @@ The trapezoidal rule of :mod:`jumper.synthesis.ocp` constrains the motion at its
 on its range bound at two nodes with rates of opposite signs (the rule's odd-even mode in v: v_k + v_k+1 is what
 it fixes), and a swing foot can touch the runway at two nodes and pass under it between them: the motion committed
 from the nodes (:mod:`jumper.synthesis.committed`), whose curves pass through the node values with those rates,
-then leaves the range (up to 20 deg) and dips under the runway (up to 26 mm; the committed solution of
-2026-12-15).
+then leaves the range and dips under the runway (the committed solution of 2026-12-15: its own Hermite
+interpolant leaves the ranges by up to 48 deg and puts the swinging feet 13.9 mm under the runway).
 
 The cubic Hermite interpolant of an interval of length h through (q_k, v_k) and (q_k+1, v_k+1) has at its
 midpoint::
@@ -18,8 +18,13 @@ the overshoot of the symmetric mode. :func:`midpoint_constraints` imposes at q_m
 
 * every hinge within the joint ranges the nodes obey (:func:`jumper.synthesis.limits.joint_bounds`);
 * the heel, P and toe of every foot that is not the stance foot of either end node on or above the runway
-  (y >= 0): the swing foot and, in flight, both feet; the stance foot is pinned at its nodes, and the committed
-  motion holds its pinned point exactly at every instant.
+  (y >= 0): the swing foot and, in flight, both feet.
+
+Not checked at the midpoints: the stance foot (pinned at its nodes; the committed motion holds its pinned point
+exactly and turns the foot about it by its own curves), including its points that are not pinned (the toe in the
+heel sub-phase, heel and P in the ball one, checked at the nodes only), and so also the landing foot in the last
+flight interval before its touch-down and the take-off foot in the first one after its take-off (in the
+single-contact solve those two midpoints have the foot 0.4 and 8.0 mm up).
 """
 
 from __future__ import annotations

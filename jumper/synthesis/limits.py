@@ -55,3 +55,9 @@ def joint_bounds(model) -> tuple[np.ndarray, np.ndarray]:
 def torque_bounds(model) -> np.ndarray:
     """TAU_MAX (13,) [N m] of each hinge, paper order."""
     return np.array([TAU_MAX[name.split("_", 1)[-1]] for name in model.joint_names])
+
+
+JERK_SCALE = 1e5
+"""Hinge jerk [rad/s^3] that costs as much as one torque at its bound in the predictive problem's jerk term
+(:mod:`jumper.synthesis.ocp`): above a real motion's (~1e4) and below the trapezoidal odd-even mode's (the
+swinging ankle's node accelerations zig-zag by 3e4 rad/s^2 over 10-50 ms: ~1e6)."""

@@ -27,7 +27,7 @@ Constraints besides the contacts of :mod:`jumper.synthesis.contact_modes`: the j
 torque-rate bound |tau_{k+1} - tau_k| <= RATE TAU_MAX h of :mod:`jumper.synthesis.limits` (at contact nodes the
 supporting leg's hip, knee and ankle torques are instead those of its nine muscles, stresses in [0.01, 0.5] MPa:
 :mod:`jumper.synthesis.muscles`), the lower trunk within TRUNK_TILT of vertical, the joint ranges and the runway
-clearance of every foot not on the ground also at each interval's Hermite midpoint (``Settings.between_nodes``;
+clearance of every foot that is not a stance foot also at each interval's Hermite midpoint (``Settings.between_nodes``;
 :mod:`jumper.synthesis.between_nodes`); the tasks of :mod:`jumper.synthesis.phases`: the first heel on the board
 (x = 0), the
 centre of mass there at BOARD_SPEED +- 0.1 m/s and BOARD_VY +- VY_TOLERANCE, at each take-off SPEED_LOSS +-
@@ -81,7 +81,7 @@ from jumper.synthesis.contact_modes import (
     node_contact,
 )
 from jumper.synthesis.guess import TRUNK_ANGLE, initial_guess
-from jumper.synthesis.limits import RATE, TRUNK_TILT, joint_bounds, torque_bounds
+from jumper.synthesis.limits import JERK_SCALE, RATE, TRUNK_TILT, joint_bounds, torque_bounds
 from jumper.synthesis.muscles import (
     MUSCLE_EFFORT_SHARE,
     STRESS_MAX,
@@ -104,11 +104,6 @@ from jumper.synthesis.phases import (
 from jumper.synthesis.plausibility import contact_time_penalty, landing_x, speed_loss_penalty, stance_constraints
 from jumper.synthesis.solution import A_SCALE, OcpSolution, collect, to_json
 from jumper.synthesis.symbolic import symbolic_model
-
-JERK_SCALE = 1e5
-"""Hinge jerk [rad/s^3] that costs as much as the effort of one torque at its bound: above a real motion's (~1e4)
-and below the trapezoidal odd-even mode's (the swinging ankle's node accelerations zig-zag by 3e4 rad/s^2 over
-10-50 ms: ~1e6)."""
 
 
 @dataclass(frozen=True)
@@ -242,6 +237,7 @@ class _Problem:
             stance_constraints(cons, model, schedule, self.Q, self.Tau)
         total = ca.sum1(self.T)
         tracking = self._tracking()
+        self.jerk_term = weights.jerk * jerk / total  # reported in the solution's stats
         opti.minimize((weights.effort * effort + weights.smoothness * smooth + weights.jerk * jerk) / total
                       + weights.tracking * tracking
                       + weights.force_curvature * wiggle + weights.speed_loss * speed_loss_penalty(self.losses)
@@ -366,6 +362,8 @@ def solve(model, schedule: Schedule, settings: Settings | None = None, start: Oc
                           f"{stats.get('iter_count')} iterations ({schedule.n_nodes} nodes)") from None
     wall = time.perf_counter() - began
     solution = collect(problem, sol, built, wall)
+    solution.stats["jerk_term"] = float(sol.value(problem.jerk_term))
+    solution.stats["jerk_weight"] = settings.weights.jerk
     if first is not None:
         for key in ("iterations", "wall_seconds", "build_seconds"):
             solution.stats[key] += first.stats[key]
