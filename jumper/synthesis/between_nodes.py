@@ -39,15 +39,13 @@ def hermite_midpoint(q0, v0, q1, v1, h):
     return (q0 + q1) / 2 + h / 8 * (v0 - v1)
 
 
-def midpoint_constraints(cons, model, feet, schedule, Q, V, h, ranges) -> None:
+def midpoint_constraints(cons, feet, schedule, Q, V, h, ranges) -> None:
     """Add the ranges and the runway clearance at every interval's Hermite midpoint (module docstring).
 
     Parameters
     ----------
     cons : jumper.synthesis.contact_modes.Constraints
         Where the constraints go (labels "joint ranges (midpoints)", "runway clearance (midpoints)").
-    model : JumperModel
-        The jumper (its feet's landmarks are in ``feet``).
     feet : dict
         :func:`jumper.synthesis.contact_modes.foot_functions` (per side: landmark positions of q).
     schedule : jumper.synthesis.phases.Schedule

@@ -227,7 +227,7 @@ class _Problem:
             smooth += ca.sumsqr(step) / h[k]
             jerk += ca.sumsqr(A_SCALE * (self.A[3:, k + 1] - self.A[3:, k]) / JERK_SCALE) / h[k]
         if settings.between_nodes:
-            midpoint_constraints(cons, model, self.feet, schedule, self.Q, self.V, h, ranges)
+            midpoint_constraints(cons, self.feet, schedule, self.Q, self.V, h, ranges)
         wiggle = sum(ca.sumsqr(self.F[:, k + 1] - 2 * self.F[:, k] + self.F[:, k - 1]) for k in range(1, N - 1))
         self.losses: list = []
         self.distance_term = ca.MX(0)
