@@ -29,15 +29,16 @@ They give the least change of the reaction (sum of squares of m d_ddot on a 10 k
 
 found by sequential linearization: torques from the built contact (:func:`jumper.synthesis.truth.ground_truth`),
 their Jacobian by forward differences of STEP (the reaction's rows are linear: exact), the quadratic problem by
-SLSQP, at most ITERATIONS times. The angular momentum follows the reshaped reaction (its moment at the pressure
-centre), so only the lower trunk's angle at take-off changes (reported: <= 3.0 deg).
+qpsolvers' proxqp with its rows scaled (:func:`_least_change`), at most ITERATIONS times. The angular momentum
+follows the reshaped reaction (its moment at the pressure centre), so only the lower trunk's angle at take-off
+changes (reported: <= 3.0 deg).
 """
 
 from __future__ import annotations
 
 import numpy as np
+import qpsolvers
 from scipy.interpolate import CubicHermiteSpline, CubicSpline, PchipInterpolator, PPoly, make_interp_spline
-from scipy.optimize import minimize
 
 from jumper.errors import JumperError
 from jumper.model.names import LEG_JOINTS
@@ -216,6 +217,9 @@ STEP = 0.5
 """Forward-difference step of the coefficients [1]."""
 ITERATIONS = 3
 """Most linearizations (the first one settles the committed contacts: torques within 1 N m of the linear model)."""
+FEASIBLE = 1e-6
+"""How far the fallback QP's solution may leave a linearized constraint, in units of that row's largest |J| entry
+(per unit coefficient) [1]: 1e-6 of a coefficient."""
 
 
 def reshaped_shift(load, t0, t1, shift, coefficients=None):
@@ -294,11 +298,9 @@ def least_push_off(torques, name):
         columns = [margins(c + STEP * e) for e in np.eye(n)]
         J = np.stack([(m - g) / STEP for m, _, _ in columns], 1)
         A = np.stack([change / STEP for _, change, _ in columns], 1)  # the correction is linear: change(0) = 0
-        res = _least_change(g - J @ c, J, A.T @ A, c)
-        if not res.success:
-            raise JumperError(f"committed motion: {name}: no push-off correction keeps the torque signs "
-                              f"({res.message})")
-        c = res.x
+        c, message = _least_change(g - J @ c, J, A.T @ A)
+        if c is None:
+            raise JumperError(f"committed motion: {name}: no push-off correction keeps the torque signs ({message})")
         g, _, worst = margins(c)
         if worst >= MARGIN - 1.0:
             return c
@@ -306,7 +308,18 @@ def least_push_off(torques, name):
                       f"{MARGIN:g} asked)")
 
 
-def _least_change(g, J, H, start):
-    """Minimize x' H x subject to g + J x >= 0 (SLSQP from ``start``)."""
-    return minimize(lambda x: x @ H @ x, start, jac=lambda x: 2 * H @ x, method="SLSQP", options={"maxiter": 500},
-                    constraints=[{"type": "ineq", "fun": lambda x: g + J @ x, "jac": lambda x: J}])
+def _least_change(g, J, H):
+    """Minimize x' H x subject to g + J x >= 0: (x, "") or (None, why).
+
+    qpsolvers' proxqp with H scaled to 1 and each row divided by its largest |J| entry (the rows mix N m and BW,
+    and rows at the cone's edge have Jacobians ~1e-12 of the others; SLSQP's line search gave up on such
+    problems, and its answer moved with the last bits of the touch-down state), accepted if it keeps
+    g + J x >= -:data:`FEASIBLE` in those row units. The problem is convex with H positive definite: its solution
+    is unique and moves continuously with g and J.
+    """
+    scale = np.maximum(np.abs(J).max(1), 1e-300)
+    x = qpsolvers.solve_qp(H / np.abs(H).max(), np.zeros(J.shape[1]), G=-J / scale[:, None], h=g / scale,
+                           solver="proxqp", eps_abs=1e-11, eps_rel=0.0, max_iter=100_000)
+    if x is not None and float(((g + J @ x) / scale).min()) >= -FEASIBLE:
+        return x, ""
+    return None, "proxqp: " + ("no solution" if x is None else "infeasible")
