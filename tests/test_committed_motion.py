@@ -21,15 +21,16 @@ from jumper.synthesis.run import synthesize
 
 
 def _known(reason):
-    return pytest.mark.xfail(strict=True, reason=f"committed solution of 2026-12-15: {reason}")
+    return pytest.mark.xfail(strict=True, reason=f"committed solution of 2026-12-15 (built 2026-12-25): {reason}")
 
 
 CHECKS = [
     pytest.param("pinned points drift", id="drift"),  # <= 1 mm while pinned (3.6e-12 mm measured)
-    # the solver holds the feet above the runway at its nodes only; between them the swing feet dip
+    # the solver holds the feet above the runway at its nodes only; the flights' legs are bent clear between them
+    # (synthesis.clearance), the swinging leg's curves in contact are not
     pytest.param("no foot point below the runway", id="runway",
-                 marks=_known("the right toe 24.6 mm under the runway at t = 0.28 s (hop flight), the left toe "
-                              "17.0 mm at 0.47 s, the left P 11.6 mm at 0.735 s (swinging through the step)")),
+                 marks=_known("the swinging left toe 11.2 mm under the runway at t = 0.73 s (during the step's "
+                              "contact) and at 0.14-0.16 s (during the hop's); every flight clear")),
     # the truth's centre of pressure is the one the construction imposes (heel, between heel and toe, toe)
     pytest.param("centre of pressure on the foot (loaded frames, truth)", id="cop-truth"),
     # the analysis puts the pressure centre that sits on the heel or toe landmark to both sides of it
@@ -44,9 +45,9 @@ CHECKS = [
     # the solver keeps hips and ankles on their range bounds at the nodes; the flights' end intervals (their rates
     # prescribed) and the landing bump still pass them
     pytest.param("joints within range", id="ranges",
-                 marks=_known("right hip -55.3 deg (range -40) at t = 1.20 s, left hip -59.8 deg at 0.64 s, ankles "
-                              "-65.7 / -63.4 deg (range -60), shoulders -75.2 / -70.1 deg, knees -5.8 / -5.4 deg "
-                              "(range -5): 38 frames outside in all")),
+                 marks=_known("right hip -55.3 deg (range -40) at t = 1.20 s, left hip -59.6 deg at 0.64 s, ankles "
+                              "-65.7 / -63.4 deg (range -60), shoulders -75.3 / -70.1 deg, knees -5.4 / -5.4 deg "
+                              "(range -5): 35 frames outside in all")),
     pytest.param("flights ballistic", id="ballistic"),  # residual <= 1e-6 BW on the exact motion (9e-15 measured)
     pytest.param("contact times", id="contact-times"),  # 0.150 / 0.180 / 0.200 s
     pytest.param("peak vertical reaction", id="peaks"),  # 3.90 / 4.95 / 5.22 BW, within 3-6 BW
@@ -58,9 +59,9 @@ CHECKS = [
                               "touch-down, the heel-loaded switch to flat foot and the take-off) and 2 of the "
                               "step's 18 (touch-down, take-off) dorsiflex / flex")),
     pytest.param("knee extension / ankle plantar flexion torque positive (analysis", id="torque-signs-analysis",
-                 marks=_known("knee extension / ankle plantar flexion 88 / 88 % of the hop's contact (analysis at "
-                              "20 Hz; step 94 / 94 %, jump 100 / 95 %; the 10 Hz analysis 94 / 88, 94 / 89, "
-                              "90 / 90 %)")),
+                 marks=_known("knee extension / ankle plantar flexion 81 / 88 % of the hop's contact (analysis at "
+                              "20 Hz; step 94 / 94 %, jump 100 / 95 %): its touch-down and take-off frames flex, "
+                              "the latter since the take-off leg flexes to lift the toe after it")),
     pytest.param("static optimization feasible", id="muscles",
                  marks=_known("94 % of the 54 contact frames feasible without reserves at 20 Hz, 89 % at 10 Hz "
                               "(>= 95 % asked)")),
@@ -315,12 +316,14 @@ def test_markers_file_is_the_motion(model, rate):
     assert list(support) == [Support(int(c)).label for c in data["support"]]
 
 
-REBUILT = {"q": 1e-8, "v": 1e-8 / 0.01, "a": 1e-8 / 0.01**2}
-"""How closely a rebuild on another machine gives the shipped motion [rad or m, /s, /s^2]. The construction iterates
-(the push-off's SLSQP, Newton and Picard loops), so on another CPU's BLAS kernels it agrees to its stopping rules,
-not to round-off: 3.2e-9 / 4.3e-8 / 2.3e-6 measured on AMD EPYC against the machine that wrote the files. q to 1e-8,
-a fifth of the markers' rounding (0.5e-7 m), so both builds write the same markers to within one rounding step; v
-and a to the same 1e-8 over the 100 Hz record's step (1 / dt, 1 / dt^2)."""
+REBUILT = {"q": 2.5e-8, "v": 1e-8 / 0.01, "a": 1e-8 / 0.01**2}
+"""How closely a rebuild (another process, machine or BLAS thread count) gives the shipped motion [rad or m, /s,
+/s^2]. The construction iterates (the push-off's and the flights' clearance QPs, Newton and Picard loops), so it
+agrees to their stopping rules, not to round-off: 3.4e-9 / 1.1e-7 / 9.2e-6 measured on 2026-12-25 between builds
+with one and two OpenBLAS threads (3.2e-9 / 4.3e-8 / 2.3e-6 across machines before the flights' clearance
+bending). q to 2.5e-8: a marker at most 2 m from the head point
+then moves by at most 5e-8 m, half the markers' 1e-7 m step, so both builds write the same markers to within one
+step; v and a to 1e-8 over the 100 Hz record's step (1 / dt, 1 / dt^2)."""
 
 
 def test_files_are_what_the_code_builds_from_the_nodes(model, data):
@@ -414,3 +417,14 @@ def test_the_run_judges_the_same_analysis_whatever_the_files_show(model, checks,
         k: (c["value"], c.get("at_10hz")) for k, c in checks.items()}, why
     text = summary_markdown(run)
     assert "analysis that passes or fails runs at 20 Hz" in text and "| at 10 Hz (paper's cut-off) |" in text
+
+
+def test_every_flight_keeps_the_feet_above_the_runway(model, data):
+    # the flights' legs are bent clear between the nodes (synthesis.clearance): before, the hop's take-off toe
+    # dipped 24.6 mm at t = 0.28 s, the approach's heel 12.7 mm at 0.01 s, the step's take-off toe 9.0 mm
+    from jumper.synthesis.clearance import TARGET, heights
+
+    flight = data["support"] == Support.FLIGHT
+    low = min(float(heights(model, data["q"][flight], side).min()) for side in ("right", "left"))
+    assert low >= -1e-3  # the runway check's 1 mm (the bending aims at +TARGET on a grid of 16 per interval)
+    assert TARGET <= 1e-3

@@ -22,7 +22,8 @@ contact and flight laws hold exactly at every instant:
   touch-down for the approach), so the centre of mass is exactly on its parabola and the angular momentum about it
   exactly constant. The flight's duration is the one at which the heel, in the node's landing posture, reaches the
   runway; a bump c_j 64 s^3 (1 - s)^3 on the hinges (s the flight's normalized time; zero with its first two
-  derivatives at both ends), c (13,) the minimum-norm Newton step, turns the body to the node's landing angle;
+  derivatives at both ends), c (13,) the minimum-norm Newton step, turns the body to the node's landing angle; a
+  foot that dips under the runway between nodes has its leg bent clear (:func:`jumper.synthesis.clearance.clear_feet`);
 * switches: at a touch-down the landing leg's hip, knee and ankle rates are changed by the least amount (2-norm)
   that stops the heel under the flight's momentum, and at every touch-down and take-off their accelerations by the
   least amount that makes the free body's acceleration of the arriving or leaving point zero (RNEA's root rows
@@ -44,9 +45,10 @@ from jumper.model.kinematics import angular_momentum, centre_of_mass, hinge_angl
 from jumper.model.loading import GRAVITY
 from jumper.model.names import LEG_JOINTS, LEG_SEGMENTS
 from jumper.synthesis import curves
+from jumper.synthesis.clearance import LegBending, clear_feet
 from jumper.synthesis.curves import bumped, cone_reaction, quintic, range_safe, reference, triple
 from jumper.synthesis.limits import MU
-from jumper.synthesis.motion import flight_evaluator, flight_state, momentum_rate, stance_state
+from jumper.synthesis.motion import flight_evaluator, landing_bump, momentum_rate, stance_state
 from jumper.synthesis.nodes import CommittedMotion, Nodes, sample_pieces
 from jumper.synthesis.phases import Mode
 from jumper.synthesis.switches import _point, _point_xy, still_velocity, zero_force_acceleration
@@ -70,8 +72,8 @@ class _Builder:
         self.push_off = {} if push_off is None else dict(push_off)  # TOn -> curves.reshaped_shift coefficients
         self.phi = hinge_angles(model, nodes.q)
         self.corrections: dict = {k: {} for k in ("touch_down_rates", "switch_accelerations", "flight_bumps",
-            "flight_times", "landings", "take_off_com_shift_mm", "take_off_shift_cone_share", "push_off",
-            "trunk_change_deg")}
+            "flight_times", "landings", "clearance_bending", "take_off_com_shift_mm", "take_off_shift_cone_share",
+            "push_off", "trunk_change_deg")}
         self.pieces: list = []  # (t0, t1, evaluate, mode, side)
         self.events: dict = {}
 
@@ -283,11 +285,11 @@ class _Builder:
         self.corrections["switch_accelerations"][f"TD{number}"] = [float(x) for x in change]
         return v, a
 
-    def flight(self, i, offset, start, end_state=None):
+    def flight(self, i, offset, start):
         """Add the flight of sub-phase i from ``start`` (q, v, a) at its first node; return (TD state, new offset).
 
-        Between contacts (``end_state`` None) the flight's time makes the heel of the next contact land; for the
-        approach, ``start`` is the touch-down state and the flight is integrated backwards.
+        Between contacts the flight's time makes the heel of the next contact land; for the approach, ``start`` is
+        the touch-down state and the flight is integrated backwards.
         """
         model, n = self.model, self.nodes
         name, _, _, first, last = n.subphases[i]
@@ -298,13 +300,13 @@ class _Builder:
         if i > 0:  # from the take-off state: the contact's stance hinges are not the node's
             values[0] = hinge_angles(model, q0[None])[0]
         rates = hinge_angles(model, v0[None])[0], hinge_angles(model, a0[None])[0]
-        if i == 0:  # approach: backwards from the first touch-down
-            phi = range_safe(tn, values, ref(tn[0], 1), rates[0], model)
-            self.pieces.append((tn[0], tn[-1], flight_evaluator(model, tn[-1], (q0, v0), phi, tn), Mode.FLIGHT, None))
-            return None, offset
-        if i == len(n.subphases) - 1:  # the last flight: forwards, free end
-            phi = range_safe(tn, values, rates[0], ref(tn[-1], 1), model)
-            self.pieces.append((tn[0], tn[-1], flight_evaluator(model, tn[0], (q0, v0), phi, tn), Mode.FLIGHT, None))
+        if i in (0, len(n.subphases) - 1):  # the approach (backwards from the first touch-down), the last flight
+            ends = (ref(tn[0], 1), rates[0]) if i == 0 else (rates[0], ref(tn[-1], 1))
+            t0 = tn[-1] if i == 0 else tn[0]
+            phi, _, self.corrections["clearance_bending"][name] = clear_feet(
+                model, LegBending(range_safe(tn, values, *ends, model), tn, free=(i == 0, i > 0)),
+                lambda p, c: flight_evaluator(model, t0, (q0, v0), p, tn))
+            self.pieces.append((tn[0], tn[-1], flight_evaluator(model, t0, (q0, v0), phi, tn), Mode.FLIGHT, None))
             return None, offset
         # the landing posture: the node's hinges and root angle; the heel on the runway at the flight's end
         side = n.subphases[i + 1][2]
@@ -329,26 +331,15 @@ class _Builder:
         momentum = np.array([model.mass * cd_td[0], model.mass * cd_td[1],
                              L0 + model.mass * (r[0] * cd_td[1] - r[1] * cd_td[0])])
         v_td, a_td = self.still_landing(i + 1, q_td, momentum)
-        phi = range_safe(times, values, rates[0], hinge_angles(model, v_td[None])[0], model)
-        grid = np.linspace(times[0], times[-1], 32 * (last - first) + 1)[1:]
-
-        def end_theta(c):
-            return flight_state(model, times[0], (q0, v0), grid, bumped(phi, times[0], times[-1], c))[0][-1, 2]
-
-        c = np.zeros(13)
-        for _ in range(30):
-            res = end_theta(c) - q_td[2]
-            if abs(res) < 1e-12:
-                break
-            g = np.array([(end_theta(c + 1e-4 * e) - end_theta(c - 1e-4 * e)) / 2e-4 for e in np.eye(13)])
-            c = c - res * g / (g @ g)
-        else:
-            raise JumperError(f"committed motion: the {name} flight's root angle misses the touch-down by {res:.2e} rad")
+        phi, c, self.corrections["clearance_bending"][name] = clear_feet(
+            model, LegBending(range_safe(times, values, rates[0], hinge_angles(model, v_td[None])[0], model), times),
+            lambda p, c: flight_evaluator(model, times[0], (q0, v0), bumped(p, times[0], times[-1], c), times),
+            lambda p: landing_bump(model, times, (q0, v0), p, q_td[2], name))
         self.corrections["flight_bumps"][name] = [float(x) for x in c]
         phi_of_t = bumped(phi, times[0], times[-1], c)
         evaluate = flight_evaluator(model, times[0], (q0, v0), phi_of_t, times)
         self.pieces.append((times[0], times[-1], evaluate, Mode.FLIGHT, None))
-        end = tuple(x[-1] for x in evaluate(grid))
+        end = tuple(x[-1] for x in evaluate(np.linspace(times[0], times[-1], 32 * (last - first) + 1)[1:]))
         return end, offset + (T - T_nodes)
 
 

@@ -24,7 +24,7 @@ from jumper.model.kinematics import (
 )
 from jumper.model.loading import GRAVITY
 from jumper.model.names import LEG_SEGMENTS
-from jumper.synthesis.curves import triple
+from jumper.synthesis.curves import bumped, triple
 
 G_VEC = np.array([0.0, -GRAVITY])
 
@@ -221,3 +221,20 @@ def stance_state(model, side, P, theta_foot, theta_trunk, com, phi, iterations=3
 
 
 LEG_JOINTS_INDEX = {"right": (7, 8, 9), "left": (10, 11, 12)}
+
+
+def landing_bump(model, times, start, phi, theta_td, name):
+    """Return the bump c (13,) on phi (:func:`jumper.synthesis.curves.bumped`) landing the flight at theta_td."""
+    grid = np.linspace(times[0], times[-1], 32 * (len(times) - 1) + 1)[1:]
+
+    def end_theta(c):
+        return flight_state(model, times[0], start, grid, bumped(phi, times[0], times[-1], c))[0][-1, 2]
+
+    c = np.zeros(13)
+    for _ in range(30):
+        res = end_theta(c) - theta_td
+        if abs(res) < 1e-12:
+            return c
+        g = np.array([(end_theta(c + 1e-4 * e) - end_theta(c - 1e-4 * e)) / 2e-4 for e in np.eye(13)])
+        c = c - res * g / (g @ g)
+    raise JumperError(f"committed motion: the {name} flight's root angle misses the touch-down by {res:.2e} rad")

@@ -1,0 +1,84 @@
+"""The flights' clearance bending (jumper.synthesis.clearance): its basis, its curves and its least lift."""
+
+import numpy as np
+import pytest
+
+from jumper.model.names import LEG_JOINTS
+from jumper.synthesis.clearance import TARGET, LegBending, basis, grid, heights, least_bending
+
+TIMES = np.array([0.0, 0.05, 0.11, 0.15, 0.21])
+
+
+@pytest.mark.parametrize(
+    "free",
+    [
+        (False, False),  # a flight between contacts: both ends kept
+        (True, False),  # the approach: its start is free
+        (False, True),  # the last flight: its end is free
+    ],
+)
+def test_basis_is_c2_and_keeps_the_fixed_ends(free):
+    B = basis(TIMES, TIMES, free)
+    K = B.shape[2]
+    assert K == (len(TIMES) - 2 + sum(free)) + (len(TIMES) - 1)
+    # hats: 1 at their own node, 0 at the others; bumps 0 at every node; no acceleration at any node
+    hats = B[0][:, : K - (len(TIMES) - 1)]
+    nodes = [j for j in range(len(TIMES)) if 0 < j < len(TIMES) - 1 or free[j > 0]]
+    assert np.array_equal(hats, np.eye(len(TIMES))[:, nodes])
+    assert np.abs(B[0][:, K - (len(TIMES) - 1):]).max() == 0.0 and np.abs(B[2]).max() < 1e-9
+    for end, is_free in ((0, free[0]), (-1, free[1])):
+        if not is_free:  # value and rate 0 at a kept end: the take-off or touch-down state is untouched
+            assert np.abs(B[:2, end]).max() == 0.0
+    # value, rate and acceleration continuous across the interior nodes (1e-9 s either side)
+    for tk in TIMES[1:-1]:
+        left, right = basis(TIMES, [tk - 1e-9], free), basis(TIMES, [tk + 1e-9], free)
+        # over 2e-9 s each moves by at most its next derivative's bound: the jerk's (384 + 60) / h^3 for the
+        # acceleration (bump and hat at a node), less for value and rate
+        assert np.abs(left - right).max() < 2e-9 * 444 / np.diff(TIMES).min() ** 3
+    # rates and accelerations are the values' derivatives: central differences of 1e-6 s inside the intervals
+    t = np.linspace(0.001, 0.209, 97)
+    h = 1e-6
+    for nu in (0, 1):
+        fd = (basis(TIMES, t + h, free)[nu] - basis(TIMES, t - h, free)[nu]) / (2 * h)
+        scale = np.abs(basis(TIMES, t, free)[nu + 1]).max()
+        assert np.abs(fd - basis(TIMES, t, free)[nu + 1]).max() < 1e-6 * scale  # h^2 |b'''| / 6 and round-off
+
+
+def test_grid_holds_the_ends_only_when_free():
+    t = grid(TIMES)
+    assert t[0] > TIMES[0] and t[-1] < TIMES[-1] and set(TIMES[1:-1]) <= set(t)
+    t = grid(TIMES, (True, True))
+    assert t[0] == TIMES[0] and t[-1] == TIMES[-1]
+
+
+def test_leg_bending_moves_only_its_leg():
+    def base(t, nu=0):
+        return np.zeros((len(np.atleast_1d(t)), 13))
+
+    C = np.arange(3 * 7, dtype=float).reshape(7, 3) / 100.0
+    phi = LegBending(base, TIMES).add("left", C)
+    t = np.linspace(0.0, 0.21, 50)
+    for nu in range(3):
+        out = phi(t, nu)
+        others = [j for j in range(13) if j not in LEG_JOINTS["left"]]
+        assert np.abs(out[:, others]).max() == 0.0
+        assert np.allclose(out[:, list(LEG_JOINTS["left"])], basis(TIMES, t)[nu] @ C, rtol=0, atol=1e-12)
+
+
+def test_least_bending_lifts_a_dipping_foot(model, data):
+    # the hop flight's posture at t = 0.28 s held still and moved down so that the right foot dips 2 mm under the
+    # runway around the middle node: the least bending of that leg lifts every grid point to min(dip, TARGET), to
+    # the linearization's second order (a straight vertical leg could not: hip and knee move its foot sideways)
+    t = grid(TIMES)
+    q = np.repeat(data["q"][np.searchsorted(data["t"], 0.28)][None], len(t), axis=0)
+    dip = 2e-3 * np.exp(-(((t - 0.11) / 0.04) ** 2))
+    q[:, 1] -= heights(model, q, "right").min(1) + dip  # the foot's lowest point at -dip
+    C = least_bending(model, TIMES, t, q, "right")
+    change = basis(TIMES, t)[0] @ C  # (M, 3) on hip, knee, ankle [rad]
+    bent = q.copy()
+    for j, column in enumerate(LEG_JOINTS["right"]):
+        bent[:, model.hinge_v_index[column]] += change[:, j] * model.hinge_sign[column]
+    second_order = 1.0 * np.abs(change).max() ** 2  # |d^2 y / d phi^2| <= the leg's length (< 1 m) per rad^2
+    assert (heights(model, bent, "right").min(1) >= np.minimum(dip, TARGET) - second_order - 1e-9).all()
+    assert 0 < np.abs(change).max() < 0.05
+    assert np.array_equal(heights(model, bent, "left"), heights(model, q, "left"))  # the other leg untouched
