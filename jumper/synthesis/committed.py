@@ -48,7 +48,7 @@ from jumper.synthesis import curves
 from jumper.synthesis.clearance import LegBending, clear_feet
 from jumper.synthesis.curves import bumped, cone_reaction, quintic, range_safe, reference, triple
 from jumper.synthesis.limits import MU
-from jumper.synthesis.motion import flight_evaluator, landing_bump, momentum_rate, stance_state
+from jumper.synthesis.motion import flight_evaluator, landing_bump, landing_grid, momentum_rate, stance_state
 from jumper.synthesis.nodes import CommittedMotion, Nodes, sample_pieces
 from jumper.synthesis.phases import Mode
 from jumper.synthesis.switches import _point, _point_xy, still_velocity, zero_force_acceleration
@@ -339,7 +339,7 @@ class _Builder:
         phi_of_t = bumped(phi, times[0], times[-1], c)
         evaluate = flight_evaluator(model, times[0], (q0, v0), phi_of_t, times)
         self.pieces.append((times[0], times[-1], evaluate, Mode.FLIGHT, None))
-        end = tuple(x[-1] for x in evaluate(np.linspace(times[0], times[-1], 32 * (last - first) + 1)[1:]))
+        end = tuple(x[-1] for x in evaluate(landing_grid(times)))
         return end, offset + (T - T_nodes)
 
 

@@ -218,7 +218,7 @@ STEP = 0.5
 ITERATIONS = 3
 """Most linearizations (the first one settles the committed contacts: torques within 1 N m of the linear model)."""
 FEASIBLE = 1e-6
-"""How far the fallback QP's solution may leave a linearized constraint, in units of that row's largest |J| entry
+"""How far the push-off QP's solution may leave a linearized constraint, in units of that row's largest |J| entry
 (per unit coefficient) [1]: 1e-6 of a coefficient."""
 
 

@@ -223,9 +223,17 @@ def stance_state(model, side, P, theta_foot, theta_trunk, com, phi, iterations=3
 LEG_JOINTS_INDEX = {"right": (7, 8, 9), "left": (10, 11, 12)}
 
 
+def landing_grid(times) -> np.ndarray:
+    """Return the times (32 per node interval, without the first) on which a flight's landing angle is integrated.
+
+    :func:`landing_bump` lands the flight on this grid, so the touch-down state is evaluated on it too.
+    """
+    return np.linspace(times[0], times[-1], 32 * (len(times) - 1) + 1)[1:]
+
+
 def landing_bump(model, times, start, phi, theta_td, name):
     """Return the bump c (13,) on phi (:func:`jumper.synthesis.curves.bumped`) landing the flight at theta_td."""
-    grid = np.linspace(times[0], times[-1], 32 * (len(times) - 1) + 1)[1:]
+    grid = landing_grid(times)
 
     def end_theta(c):
         return flight_state(model, times[0], start, grid, bumped(phi, times[0], times[-1], c))[0][-1, 2]
