@@ -32,7 +32,12 @@ Limits and why:
 * the peak vertical ground reaction of each contact within 3-6 BW (the paper 3.54 / 4.62 / 5.14; Ramey & Williams
   1985 active peaks 3.3-5 BW);
 * knee extension (+tau_knee) and ankle plantar flexion (-tau_ankle; the signs of jumper.output.conventions) positive
-  in >= 90 % of each contact's frames (Blajer 2013 Sect. 4.4: extensor / plantar-flexor throughout contact);
+  in >= 90 % of each contact's loaded frames (Blajer 2013 Sect. 4.4: extensor / plantar-flexor throughout contact).
+  Loaded is the true vertical reaction above 0.1 BW, for the truth and the analysis alike, as a lab takes the
+  contact from its force plate and not from the kinematics: at the touch-down and take-off instants the reaction is
+  zero and the stance leg's torques only move its own segments (the ankle's decelerates the foot's rotation, a
+  dorsiflexor torque as at heel strike in running), which says nothing of the stance pattern. At 100 Hz the
+  committed contacts have no frame between 0.01 and 0.11 BW, so any threshold of 10-80 N counts the same frames;
 * static optimization feasible without reserves in >= 95 % of the contact frames;
 * the analysis of noise-free markers gives each contact's true peak vertical reaction back within 2 %.
 """
@@ -135,6 +140,11 @@ def check_cutoff(data) -> float:
                       f"{FILTER_BUDGET:.0%}: sample the motion faster")
 
 
+def _share(passed) -> float:
+    """Share of True in ``passed``; 0 for none (a contact without a loaded frame fails its sign check)."""
+    return float(passed.mean()) if len(passed) else 0.0
+
+
 def _force_checks(model, data, reaction, torques, source) -> list[dict]:
     """Centre of pressure, friction, R_y >= 0 and torque signs of ``reaction`` (N, 3) and ``torques`` (N, 13)."""
     q, support, G = data["q"], data["support"], model.weight
@@ -151,7 +161,8 @@ def _force_checks(model, data, reaction, torques, source) -> list[dict]:
         worst = max(worst, float(outside[loaded].max(initial=0.0)))
         ratio = max(ratio, float((np.abs(R_x[loaded]) / R_y[loaded]).max(initial=0.0)))
         _, knee, ankle = LEG_JOINTS[side]
-        shares.append((float((torques[a:b, knee] > 0).mean()), float((-torques[a:b, ankle] > 0).mean())))
+        pressed = data["truth_ground_reaction"][a:b, 1] > LOADED * G  # the force plate's contact
+        shares.append((_share(torques[a:b, knee][pressed] > 0), _share(-torques[a:b, ankle][pressed] > 0)))
     in_contact = support != Support.FLIGHT
     low = float(reaction[in_contact, 1].min() / G) if in_contact.any() else 0.0
     return [
@@ -160,7 +171,8 @@ def _force_checks(model, data, reaction, torques, source) -> list[dict]:
         _check(f"friction needed |R_x| / R_y ({source})", "R panel", f"{ratio:.2f}", f"<= {MU}", ratio <= MU + 1e-9),
         _check(f"R_y >= 0 in contact ({source})", "R panel", f"{low:.2e} BW", ">= 0", low >= -1e-6),
         _check(f"knee extension / ankle plantar flexion torque positive ({source})", "torque panel",
-               ", ".join(f"{k:.0%} / {p:.0%}" for k, p in shares), f">= {SIGN_SHARE:.0%} of each contact",
+               ", ".join(f"{k:.0%} / {p:.0%}" for k, p in shares),
+               f">= {SIGN_SHARE:.0%} of each contact's loaded frames",
                all(min(s) >= SIGN_SHARE for s in shares)),
     ]
 

@@ -1,0 +1,64 @@
+"""The rules of jumper.synthesis.checks on hand-made records (the committed motion's figures: test_committed_motion)."""
+
+import numpy as np
+import pytest
+
+from jumper.model.names import LEG_JOINTS
+from jumper.model.vocabulary import Support
+from jumper.synthesis.checks import LOADED, SIGN_SHARE, _force_checks
+
+SIGNS = "knee extension / ankle plantar flexion torque positive"
+
+
+def _record(model, true_load):
+    """A right contact of len(true_load) frames with the true vertical reaction ``true_load`` [BW]."""
+    n = len(true_load)
+    reaction = np.zeros((n, 3))
+    reaction[:, 1] = np.asarray(true_load) * model.weight
+    return {"q": np.zeros((n, model.pin_model.nq)), "support": np.full(n, Support.RIGHT), "truth_ground_reaction": reaction}
+
+
+def _sign_check(model, data, reaction, knee):
+    """The sign check of ``knee`` (N,) knee torques [N m] with a plantar-flexing ankle in every frame."""
+    _, k, a = LEG_JOINTS["right"]
+    tau = np.zeros((len(knee), 13))
+    tau[:, k], tau[:, a] = knee, -50.0
+    found = [c for c in _force_checks(model, data, reaction, tau, "test") if c["check"].startswith(SIGNS)]
+    assert len(found) == 1
+    return found[0]
+
+
+# twelve frames: force-free touch-down and take-off instants around ten loaded ones (the committed contacts' shape)
+LOAD = [0.0] + [0.5, 2.0, 3.5, 4.0, 3.8, 3.0, 2.2, 1.4, 0.8, 0.3] + [0.0]
+
+
+@pytest.mark.parametrize(
+    ("flexed", "passed", "share"),
+    [
+        ((0, 11), True, "100%"),  # both force-free instants flex the knee: not stance, not counted
+        ((0, 1), True, "90%"),  # one of the ten loaded frames flexes: 90 %, the bound
+        ((1, 2), False, "80%"),  # two loaded frames flex: 80 %
+        ((), True, "100%"),  # nothing flexes
+    ],
+)
+def test_torque_signs_count_the_loaded_frames_only(model, flexed, passed, share):
+    data = _record(model, LOAD)
+    knee = np.full(len(LOAD), 120.0)
+    knee[list(flexed)] = -60.0
+    check = _sign_check(model, data, data["truth_ground_reaction"], knee)
+    assert check["passed"] is passed and check["value"].startswith(share), check
+
+
+def test_an_analysis_is_judged_on_the_true_loaded_frames(model):
+    # the filtered analysis still carries 0.3 BW at the force-free instants: which frames are stance is the plate's
+    # (the truth's) fact, so its flexed knee there is not counted, while the same torques on a truly loaded
+    # contact fail (2 of 12 frames = 83 %)
+    data = _record(model, LOAD)
+    smeared = data["truth_ground_reaction"].copy()
+    smeared[[0, -1], 1] = 0.3 * model.weight
+    knee = np.full(len(LOAD), 120.0)
+    knee[[0, -1]] = -60.0
+    assert _sign_check(model, data, smeared, knee)["passed"]
+    loaded_everywhere = _record(model, [max(x, 2 * LOADED) for x in LOAD])
+    assert not _sign_check(model, loaded_everywhere, smeared, knee)["passed"]
+    assert SIGN_SHARE == 0.90  # Blajer 2013 Sect. 4.4 "throughout contact", one frame in ten spared
