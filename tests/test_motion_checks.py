@@ -5,7 +5,7 @@ import pytest
 
 from jumper.model.names import LEG_JOINTS
 from jumper.model.vocabulary import Support
-from jumper.synthesis.checks import LOADED, SIGN_SHARE, _force_checks
+from jumper.synthesis.checks import LOADED, SIGN_SHARE, TIME_TOLERANCE, _force_checks, contact_time_check
 
 SIGNS = "knee extension / ankle plantar flexion torque positive"
 
@@ -62,3 +62,41 @@ def test_an_analysis_is_judged_on_the_true_loaded_frames(model):
     loaded_everywhere = _record(model, [max(x, 2 * LOADED) for x in LOAD])
     assert not _sign_check(model, loaded_everywhere, smeared, knee)["passed"]
     assert SIGN_SHARE == 0.90  # Blajer 2013 Sect. 4.4 "throughout contact", one frame in ten spared
+
+
+def _events(times):
+    ev, t = {}, 0.0
+    for n, T in enumerate(times, start=1):
+        ev[f"TD{n}"], ev[f"TO{n}"] = t + 0.3, t + 0.3 + T
+        t = ev[f"TO{n}"]
+    return ev
+
+
+@pytest.mark.parametrize(
+    ("times", "passed"),
+    [
+        ((0.18, 0.21, 0.18), True),  # the paper's contact times
+        ((0.15 - 1e-8, 0.18, 0.207), True),  # the rate-bounded solve's hop: on its bound to IPOPT's 1e-6
+        ((0.15 - 5e-7, 0.18, 0.21 + 5e-7), True),  # within the solver's constraint tolerance on both bounds
+        ((0.15 - 2e-6, 0.18, 0.18), False),  # beyond it: short
+        ((0.18, 0.18, 0.2101), False),  # 0.1 ms long
+    ],
+)
+def test_contact_times_are_held_to_the_solvers_tolerance(times, passed):
+    assert contact_time_check(_events(times))["passed"] is passed
+
+
+
+def test_the_time_tolerance_is_the_solvers():
+    # the solver's constraint tolerance, read from its source: importing jumper.synthesis.ocp would bring casadi into
+    # this process, which cannot share it with OpenSim (test_ocp.test_casadi_stays_out_of_this_process)
+    import ast
+    from pathlib import Path
+
+    import jumper.synthesis
+
+    tree = ast.parse((Path(jumper.synthesis.__file__).parent / "ocp.py").read_text(encoding="utf-8"))
+    settings = next(n for n in ast.walk(tree) if isinstance(n, ast.ClassDef) and n.name == "Settings")
+    default = next(n.value.value for n in settings.body
+                   if isinstance(n, ast.AnnAssign) and getattr(n.target, "id", "") == "constr_viol_tol")
+    assert TIME_TOLERANCE == default == 1e-6

@@ -64,6 +64,10 @@ centre that sits on the pinned landmark (M_P ~ 10^3 N m carries ~1e-13 N m; R_y 
 LOADED = 0.1
 """Vertical reaction [body weights] above which a contact frame counts as loaded."""
 CONTACT_TIME = (0.15, 0.21)
+TIME_TOLERANCE = 1e-6
+"""How far [s] a contact time may pass its window: the solver holds the window (its contact-time bounds, sums of
+sub-phase durations) to IPOPT's constraint tolerance, 1e-6 (:class:`jumper.synthesis.ocp.Settings`), not closer;
+a 1 us miss is 1/10^4 of a 100 Hz frame."""
 PEAK = (3.0, 6.0)
 SIGN_SHARE = 0.90
 FEASIBLE_SHARE = 0.95
@@ -193,6 +197,14 @@ def _analysis_checks(model, data, solution, source) -> list[dict]:
     return out
 
 
+def contact_time_check(events) -> dict:
+    """Check the contact times TO_n - TD_n [s] of ``events`` (TD1..TO3), within :data:`CONTACT_TIME`."""
+    times = [events[f"TO{n}"] - events[f"TD{n}"] for n in (1, 2, 3)]
+    return _check("contact times", "panels (contact bands)", " / ".join(f"{x:.3f}" for x in times) + " s",
+                  f"{CONTACT_TIME[0]}-{CONTACT_TIME[1]} s",
+                  all(CONTACT_TIME[0] - TIME_TOLERANCE <= x <= CONTACT_TIME[1] + TIME_TOLERANCE for x in times))
+
+
 def motion_checks(model, data, solution=None, cutoff=None, paper=None) -> list[dict]:
     """Return the checks of the module docstring for a :func:`jumper.synthesis.run.synthesize` dict.
 
@@ -234,11 +246,7 @@ def motion_checks(model, data, solution=None, cutoff=None, paper=None) -> list[d
     residual = float(flight_residual(model, q[flying], data["v"][flying], data["a"][flying]).max(initial=0.0)) / G
     out.append(_check("flights ballistic (whole-body residual, exact motion)", "R panel", f"{residual:.1e} BW",
                       "<= 1e-6 BW", residual <= 1e-6))
-    ev = data["events"]
-    times = [ev[f"TO{n}"] - ev[f"TD{n}"] for n in (1, 2, 3)]
-    out.append(_check("contact times", "panels (contact bands)", " / ".join(f"{x:.3f}" for x in times) + " s",
-                      f"{CONTACT_TIME[0]}-{CONTACT_TIME[1]} s",
-                      all(CONTACT_TIME[0] - 1e-9 <= x <= CONTACT_TIME[1] + 1e-9 for x in times)))
+    out.append(contact_time_check(data["events"]))
     peaks = [float(truth[a:b, 1].max() / G) for _, a, b in runs]
     out.append(_check("peak vertical reaction per contact (truth)", "R panel", " / ".join(f"{x:.2f}" for x in peaks)
                       + " BW", f"{PEAK[0]}-{PEAK[1]} BW", all(PEAK[0] <= x <= PEAK[1] for x in peaks)))
