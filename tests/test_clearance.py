@@ -139,3 +139,27 @@ def test_landing_bump_bounds_keep_the_hinges_in_range(model, where, expected):
         assert np.allclose(low, lo + BUMP_INSIDE - x0, rtol=0, atol=1e-12)
     else:
         assert low[8] == 0.0 and np.allclose(np.delete(low, 8), np.delete(lo + BUMP_INSIDE - x0, 8), atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("g", "rhs", "low", "up", "expected"),
+    [
+        # the box has room: the least |c| on the line c1 + 2 c2 = 0.5 is 0.5 g / |g|^2 = (0.1, 0.2), inside
+        ((1.0, 2.0), 0.5, (-1.0, -1.0), (1.0, 1.0), (0.1, 0.2)),
+        # one hinge out of room: c2 <= 0.1, so c1 = 0.5 - 2 (0.1) = 0.3 (least |c| on the segment left)
+        ((1.0, 2.0), 0.5, (-1.0, -1.0), (1.0, 0.1), (0.3, 0.1)),
+        # no room: |c_j| <= 0.1 reaches g c <= 0.3 < 1. Least squared excess on c1 + 2 c2 = 1 (Lagrange:
+        # c_j - 0.1 = lambda g_j, 0.3 + 5 lambda = 1): lambda = 0.14, c = (0.24, 0.38), excess (0.14, 0.28);
+        # the minimum-norm step (0.2, 0.4) has more, (0.1, 0.3)
+        ((1.0, 2.0), 1.0, (-0.1, -0.1), (0.1, 0.1), (0.24, 0.38)),
+        # a hinge with no bound takes the whole step beyond what the bounded one can give: c2 = 0.1, c1 = 0.8
+        ((1.0, 2.0), 1.0, (-np.inf, -0.1), (np.inf, 0.1), (0.8, 0.1)),
+    ],
+)
+def test_bump_step_keeps_the_box_or_exceeds_it_least(g, rhs, low, up, expected):
+    from jumper.synthesis.motion import SOFT_NORM, bump_step
+
+    c = bump_step(np.array(g), rhs, np.array(low), np.array(up))
+    assert abs(np.dot(g, c) - rhs) <= 1e-9  # the linearized landing is met exactly in every case
+    # the soft fallback weighs |c|^2 by SOFT_NORM against the excess: its optimum moves by O(SOFT_NORM)
+    np.testing.assert_allclose(c, expected, rtol=0, atol=10 * SOFT_NORM)

@@ -255,13 +255,43 @@ def bump_bounds(model, times, phi, t) -> tuple[np.ndarray, np.ndarray]:
     return low, up
 
 
+SOFT_NORM = 1e-6
+"""Weight of |c|^2 against the squared excess beyond the box in :func:`bump_step`'s fallback."""
+
+
+def bump_step(g, rhs, low, up) -> np.ndarray:
+    """Return the least c (n,) with g c = rhs within the box [low, up]; where none is, the least excess beyond it.
+
+    The fallback minimizes |e|^2 + SOFT_NORM |c|^2 with low - e <= c <= up + e, e >= 0, g c = rhs: the hinges
+    the box still lets move take the step first, and the rest is spread so that the squared excess is least (the
+    minimum-norm step c = rhs g / |g|^2 ignored the box and put the rate-bounded solution's trailing hip 10-22 deg
+    past its range when one hinge's room ran out). Both by qpsolvers' proxqp.
+    """
+    n = len(g)
+    A, b = np.asarray(g, dtype=float)[None], np.array([float(rhs)])
+    boxed = qpsolvers.solve_qp(np.eye(n), np.zeros(n), A=A, b=b, lb=low, ub=up, solver="proxqp", eps_abs=1e-12,
+                               eps_rel=0.0, max_iter=10_000)
+    if boxed is not None and abs(A[0] @ boxed - b[0]) <= 1e-9 * (1 + abs(b[0])):
+        return boxed
+    eye, zero = np.eye(n), np.zeros((n, n))
+    rows = [np.hstack([eye, -eye])[np.isfinite(up)], np.hstack([-eye, -eye])[np.isfinite(low)]]
+    limits = np.concatenate([up[np.isfinite(up)], -low[np.isfinite(low)]])
+    P = np.diag(np.r_[np.full(n, SOFT_NORM), np.ones(n)])
+    x = qpsolvers.solve_qp(P, np.zeros(2 * n), G=np.vstack(rows), h=limits, A=np.hstack([A, zero[:1]]), b=b,
+                           lb=np.r_[np.full(n, -np.inf), np.zeros(n)], solver="proxqp", eps_abs=1e-12, eps_rel=0.0,
+                           max_iter=10_000)
+    if x is None:
+        return rhs * A[0] / (A[0] @ A[0])
+    return x[:n]
+
+
 def landing_bump(model, times, start, phi, theta_td, name):
     """Return the bump c (13,) on phi (:func:`jumper.synthesis.curves.bumped`) landing the flight at theta_td.
 
     Newton steps on the root angle at the touch-down, each the least |c| (2-norm) meeting its linearization within
     :func:`bump_bounds` (qpsolvers' proxqp; 13 variables, one equality), so the bump takes no hinge out of its range
     (the minimum-norm step alone put the 2026-12-25 rebuild's knees 7 deg past theirs); where the bounds leave no
-    solution, the plain minimum-norm step.
+    solution, the least excess beyond them (:func:`bump_step`).
     """
     grid = landing_grid(times)
     low, up = bump_bounds(model, times, phi, grid)
@@ -275,8 +305,5 @@ def landing_bump(model, times, start, phi, theta_td, name):
         if abs(res) < 1e-12:
             return c
         g = np.array([(end_theta(c + 1e-4 * e) - end_theta(c - 1e-4 * e)) / 2e-4 for e in np.eye(13)])
-        boxed = qpsolvers.solve_qp(np.eye(13), np.zeros(13), A=g[None], b=np.array([g @ c - res]), lb=low, ub=up,
-                                   solver="proxqp", eps_abs=1e-12, eps_rel=0.0, max_iter=10_000)
-        ok = boxed is not None and abs(g @ boxed - (g @ c - res)) <= 1e-9 * (1 + abs(res))
-        c = boxed if ok else c - res * g / (g @ g)
+        c = bump_step(g, g @ c - res, low, up)
     raise JumperError(f"committed motion: the {name} flight's root angle misses the touch-down by {res:.2e} rad")
