@@ -20,11 +20,14 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("solution", type=Path)
     parser.add_argument("--out", type=Path, default=None, help="folder (default: the package data)")
+    parser.add_argument("--match-take-off", action="store_true",
+                        help="give each contact the solver's take-off angular momentum (needed by the rate-bounded "
+                             "solutions; jumper.synthesis.committed.committed_motion)")
     args = parser.parse_args(argv)
     model = load_model()
     try:
         doc = json.loads(args.solution.read_text(encoding="utf-8"))
-        record = write_committed(model, doc, args.solution.name, args.out)
+        record = write_committed(model, doc, args.solution.name, args.out, args.match_take_off)
     except (OSError, json.JSONDecodeError, JumperError) as exc:
         print(f"FAILED: {exc}")
         return 1

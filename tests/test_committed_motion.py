@@ -16,7 +16,7 @@ from jumper.model.kinematics import angular_momentum, centre_of_mass
 from jumper.model.vocabulary import Support
 from jumper.synthesis.checks import CUTOFF_STEP, FILTER_BUDGET, check_cutoff, filter_peak_losses, motion_checks
 from jumper.synthesis.committed import committed_motion
-from jumper.synthesis.committed_files import RATES, data_dir, load_committed, read_nodes, urdf_sha256
+from jumper.synthesis.committed_files import RATES, construction, data_dir, load_committed, read_nodes, urdf_sha256
 from jumper.synthesis.run import synthesize
 
 
@@ -363,8 +363,8 @@ step; v and a to 1e-8 over the 100 Hz record's step (1 / dt, 1 / dt^2)."""
 
 def test_files_are_what_the_code_builds_from_the_nodes(model, data):
     # deterministic construction: the shipped 100 Hz motion is committed_motion(nodes) to REBUILT
-    nodes, _ = read_nodes(model)
-    motion = committed_motion(model, nodes, 100.0)
+    nodes, record = read_nodes(model)
+    motion = committed_motion(model, nodes, 100.0, **construction(record))
     assert np.array_equal(motion.support, data["support"]) and np.array_equal(motion.subphase, data["subphase"])
     for key in ("q", "v", "a"):
         assert np.abs(getattr(motion, key) - data[key]).max() < REBUILT[key], key

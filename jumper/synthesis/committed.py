@@ -53,7 +53,7 @@ from jumper.synthesis.pieces import Builder
 from jumper.synthesis.truth import ground_truth
 
 
-def committed_motion(model, nodes: Nodes, rate: float, times=None) -> CommittedMotion:
+def committed_motion(model, nodes: Nodes, rate: float, times=None, match_take_off=False) -> CommittedMotion:
     """Return the exact C1 motion of ``nodes`` for ``model`` sampled at ``rate`` [Hz] (module docstring).
 
     Parameters
@@ -68,12 +68,17 @@ def committed_motion(model, nodes: Nodes, rate: float, times=None) -> CommittedM
     times : array (N,), optional
         Increasing times [s] to sample instead of the rate's grid (e.g. either side of each switch, to check that
         the pieces meet; a piece starts at its switch).
+    match_take_off : bool
+        Give each contact the solver's take-off angular momentum by the flat sub-phase's pressure-centre share
+        (:meth:`jumper.synthesis.pieces.Builder.contact`). Off for the committed solution of 2026-12-15, whose
+        rebuild it would change (its swinging foot then dips 7.9 mm under the runway); the rate-bounded solutions
+        need it (without it their step flight lands 2 deg off, more than a bump within the ranges turns).
     """
     if not rate > 0:
         raise JumperError(f"committed motion: rate must be > 0 Hz, got {rate!r}")
     if times is not None and (np.ndim(times) != 1 or np.any(np.diff(times) <= 0)):
         raise JumperError("committed motion: times must be one increasing array")
-    b = build_pieces(model, nodes)
+    b = build_pieces(model, nodes, match_take_off)
     t_end = b.pieces[-1][1]
     t = (float(nodes.t[0]) + np.arange(0.0, t_end - nodes.t[0] + 1e-9, 1.0 / rate) if times is None
          else np.asarray(times, dtype=float))
@@ -83,12 +88,12 @@ def committed_motion(model, nodes: Nodes, rate: float, times=None) -> CommittedM
                            float(rate), b.corrections)
 
 
-def build_pieces(model, nodes: Nodes) -> Builder:
+def build_pieces(model, nodes: Nodes, match_take_off=False) -> Builder:
     """Build every piece of the motion of ``nodes`` in time order (``.pieces``: t0, t1, evaluator, mode, side)."""
     subs = nodes.subphases
     if subs[0][1] != Mode.FLIGHT or subs[-1][1] != Mode.FLIGHT or len(subs) % 4 != 1:
         raise JumperError("committed motion: expected flight, (heel, flat, ball, flight) per contact")
-    b = Builder(model, nodes)
+    b = Builder(model, nodes, match_take_off=match_take_off)
     # the first touch-down: the node's configuration and momentum
     first = subs[1][3]
     pm = model.pin_model
@@ -102,7 +107,7 @@ def build_pieces(model, nodes: Nodes) -> Builder:
         number = f"TO{1 + (i - 1) // 4}"
         b.bending[number] = _swing_clearance(b, i, offset, td, number, None, ())
         push = curves.least_push_off(
-            lambda c, i=i, o=offset, s=td, n=number: _stance_signs(model, nodes, i, o, s, n, c, b.bending[n]),
+            lambda c, i=i, o=offset, s=td, n=number: _stance_signs(b, i, o, s, n, c, b.bending[n]),
             f"contact {number[2:]}")
         b.push_off[number] = push  # None: the contact's truth keeps its torque signs uncorrected
         b.bending[number] = _swing_clearance(b, i, offset, td, number, push, b.bending[number])  # after the push-off
@@ -122,7 +127,7 @@ def _swing_clearance(b, i, offset, td, number, push, terms):
     swing = [s for s in SIDES if s != side]
 
     def contact_of(phi, _):
-        return _scratch_contact(b.model, b.nodes, i, offset, td, number, push, phi.terms).pieces[-1][2]
+        return _scratch_contact(b, i, offset, td, number, push, phi.terms).pieces[-1][2]
 
     # the contact builds its own base curves: this LegBending carries the bending only
     phi, _, report = clear_feet(b.model, LegBending(None, b.nodes.t[first:last + 1] + offset, terms), contact_of,
@@ -131,16 +136,17 @@ def _swing_clearance(b, i, offset, td, number, push, terms):
     return phi.terms
 
 
-def _scratch_contact(model, nodes, i, offset, td, number, push, bending) -> Builder:
+def _scratch_contact(b, i, offset, td, number, push, bending) -> Builder:
     """Return a builder holding only the contact of sub-phase i, built from ``td`` with this push-off and bending."""
-    scratch = Builder(model, nodes, {number: push}, {number: bending})
+    scratch = Builder(b.model, b.nodes, {number: push}, {number: bending}, b.match_take_off)
     scratch.contact(i, offset, td)
     return scratch
 
 
-def _stance_signs(model, nodes, i, offset, td, number, coefficients, bending):
+def _stance_signs(b, i, offset, td, number, coefficients, bending):
     """:func:`jumper.synthesis.curves.least_push_off`'s torques, margins and change for one contact built afresh."""
-    scratch = _scratch_contact(model, nodes, i, offset, td, number, coefficients, bending)
+    model, nodes = b.model, b.nodes
+    scratch = _scratch_contact(b, i, offset, td, number, coefficients, bending)
     flat, to = scratch.events["FLAT" + number[2:]], scratch.events[number]
     t = np.arange(flat + curves.WINDOW[0], to - curves.WINDOW[1], 1.0 / curves.RATE)
     q, v, a, support, _ = sample_pieces(scratch, t)

@@ -76,6 +76,14 @@ def write_nodes(solution: dict, model, source: str, out_dir=None) -> Path:
     return write_text(out / FILE_NAME, json.dumps(doc) + "\n")
 
 
+def construction(record: dict) -> dict:
+    """Return the construction options a committed record was built with, as keywords of ``committed_motion``.
+
+    A record without them (written before 2026-12-25, session 12) was built with the defaults.
+    """
+    return {"match_take_off": bool(record.get("construction", {}).get("match_take_off", False))}
+
+
 def read_nodes(model, path=None, same_model: bool = True) -> tuple[Nodes, dict]:
     """Nodes of the committed motion and the file's record (label, hash, source); ``model`` must be its model.
 
@@ -135,7 +143,7 @@ def _csv(header, columns, comment) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_committed(model, solution: dict, source: str, out_dir=None) -> dict:
+def write_committed(model, solution: dict, source: str, out_dir=None, match_take_off=False) -> dict:
     """Build the committed motion of ``solution`` at 100 and 200 Hz and write every file (module docstring).
 
     Parameters
@@ -148,6 +156,9 @@ def write_committed(model, solution: dict, source: str, out_dir=None) -> dict:
         Where the solution came from.
     out_dir : path, optional
         Folder (default: :func:`data_dir`).
+    match_take_off : bool
+        The construction's option (:func:`jumper.synthesis.committed.committed_motion`), kept in the record's
+        ``construction`` so that a rebuild uses it too (:func:`construction`).
 
     Returns
     -------
@@ -158,10 +169,11 @@ def write_committed(model, solution: dict, source: str, out_dir=None) -> dict:
     nodes = nodes_from_json(solution, source)
     names = list(model.joint_names)
     record: dict = {"label": LABEL, "urdf_sha256": urdf_sha256(model), "urdf_name": Path(model.urdf_path).name,
-                    "source": source, "durations": nodes.durations, "solver": nodes.stats, "rates": {}}
+                    "source": source, "durations": nodes.durations, "solver": nodes.stats, "rates": {},
+                    "construction": {"match_take_off": bool(match_take_off)}}
     texts = {}
     for rate in RATES:
-        m = committed_motion(model, nodes, float(rate))
+        m = committed_motion(model, nodes, float(rate), match_take_off=match_take_off)
         lam, tau = ground_truth(model, m.q, m.v, m.a, m.support)
         forces = heel_and_ball(model, m.q, m.support, lam)
         comment = f"{LABEL}; {rate} Hz; URDF sha256 {record['urdf_sha256']}"
@@ -259,7 +271,7 @@ def rebuild(model, rate: float) -> dict:
         Sampling rate [Hz].
     """
     nodes, record = read_nodes(model, same_model=False)
-    m = committed_motion(model, nodes, float(rate))
+    m = committed_motion(model, nodes, float(rate), **construction(record))
     lam, tau = ground_truth(model, m.q, m.v, m.a, m.support)
     return {"t": m.t, "q": m.q, "v": m.v, "a": m.a, "support": m.support, "subphase": m.subphase,
             "truth_ground_reaction": lam, "truth_heel_ball": heel_and_ball(model, m.q, m.support, lam),

@@ -23,6 +23,15 @@ from jumper.synthesis.phases import Mode
 from jumper.synthesis.switches import _point, _point_xy, still_velocity, zero_force_acceleration
 
 
+def share_bump(t, t0, t1) -> np.ndarray:
+    """Return the flat sub-phase's share bump 64 u^3 (1 - u)^3 on t (M,), u = (t - t0) / (t1 - t0) in [0, 1].
+
+    Zero with its first two derivatives at t0 and t1, so the toe's share still starts at 0 and ends at 1.
+    """
+    u = np.clip((np.asarray(t, dtype=float) - t0) / (t1 - t0), 0.0, 1.0)
+    return 64.0 * u**3 * (1.0 - u) ** 3
+
+
 def _foot_angle(model, side, x):
     """Return the foot's absolute angle (or rate, acceleration) from q (or v, a) rows (N, 16)."""
     foot = LEG_SEGMENTS[side][2]
@@ -32,14 +41,15 @@ def _foot_angle(model, side, x):
 class Builder:
     """Builds the motion piece by piece, in time order (:mod:`jumper.synthesis.committed`'s docstring)."""
 
-    def __init__(self, model, nodes: Nodes, push_off=None, bending=None):
+    def __init__(self, model, nodes: Nodes, push_off=None, bending=None, match_take_off=False):
         self.model, self.nodes = model, nodes
+        self.match_take_off = match_take_off  # the solver's take-off angular momentum by the flat share
         self.push_off = {} if push_off is None else dict(push_off)  # TOn -> curves.reshaped_shift coefficients
         self.bending = {} if bending is None else dict(bending)  # TOn -> the swinging leg's LegBending terms
         self.phi = hinge_angles(model, nodes.q)
         self.corrections: dict = {k: {} for k in ("touch_down_rates", "switch_accelerations", "flight_bumps",
             "flight_times", "landings", "clearance_bending", "take_off_com_shift_mm", "take_off_shift_cone_share",
-            "push_off", "trunk_change_deg")}
+            "push_off", "trunk_change_deg", "take_off_match")}
         self.pieces: list = []  # (t0, t1, evaluate, mode, side)
         self.events: dict = {}
 
@@ -78,7 +88,10 @@ class Builder:
         than the stance hip, knee and ankle are quintic splines through the nodes; those three follow from the
         centre of mass (:func:`jumper.synthesis.motion.stance_state`). The lower trunk's angle makes the angular momentum about
         the centre of mass L(t) = L_td + int (x_C - c_x) R_y + c_y R_x dt, with x_C the heel's, the toe's or, in
-        the flat sub-phase, between them by the solver's toe share N_toe / (N_heel + N_toe) (PCHIP, in [0, 1]):
+        the flat sub-phase, between them by the solver's toe share N_toe / (N_heel + N_toe) (PCHIP, in [0, 1]) plus
+        d :func:`share_bump`, d the height that gives the solver's angular momentum at the take-off node (with
+        ``match_take_off``: the built contact's differed by up to 1.1 kg m^2/s, which turned the rate-bounded
+        solution's step flight 2 deg off its landing angle, more than a bump within the ranges can turn back):
         its rate is (L - L|rate 0) / (dL / d rate) (L is affine in it), found by Picard iteration on a grid of 16
         points per interval (to 1e-12 rad), its acceleration from dL/dt (affine in it too) at every sample.
         """
@@ -165,9 +178,13 @@ class Builder:
         def which(t):
             return np.clip(np.searchsorted(bounds, t, side="right") - 1, 0, 2)
 
+        delta = np.zeros(1)  # the take-off match's share bump (set below)
+
         def cop_x(t):
             w = which(t)
-            flat_x = anchor[0] + toe_share(np.clip(t, bounds[1], bounds[2])) * (toe_anchor[0] - anchor[0])
+            flat_t = np.clip(t, bounds[1], bounds[2])
+            share_t = np.clip(toe_share(flat_t) + delta[0] * share_bump(flat_t, bounds[1], bounds[2]), 0.0, 1.0)
+            flat_x = anchor[0] + share_t * (toe_anchor[0] - anchor[0])
             return np.where(w == 0, anchor[0], np.where(w == 1, flat_x, toe_anchor[0]))
 
         def frames(t, th):
@@ -195,9 +212,8 @@ class Builder:
         grid = np.unique(np.r_[np.linspace(tn[0], tn[-1], 16 * (last - first) + 1), bounds])
         c_grid, _, cdd_grid = com(grid)
         R_grid = model.mass * (cdd_grid - g)  # the reaction the centre of mass's path needs (shift included)
-        gamma = (cop_x(grid) - c_grid[:, 0]) * R_grid[:, 1] + c_grid[:, 1] * R_grid[:, 0]
-        L_target = CubicSpline(grid, gamma).antiderivative()
         L_td = float(angular_momentum(model, q_td[None], v_td[None])[0])
+        L_target = None
 
         def trunk_rate(t, theta):
             zero = np.zeros(len(t))
@@ -206,16 +222,32 @@ class Builder:
             L0, L1 = angular_momentum(model, q0, v0), angular_momentum(model, q0, v1)
             return (L_td + L_target(t) - L_target(tn[0]) - L0) / (L1 - L0)
 
-        theta = trunk_guess(grid)
-        for _ in range(40):
-            rate = trunk_rate(grid, theta)
-            new = trunk_nodes[0] + CubicSpline(grid, rate).antiderivative()(grid)
-            step = float(np.abs(new - theta).max())
-            theta = new
-            if step < 1e-12:
-                break
-        else:
+        def settle(theta):
+            nonlocal L_target
+            gamma = (cop_x(grid) - c_grid[:, 0]) * R_grid[:, 1] + c_grid[:, 1] * R_grid[:, 0]
+            L_target = CubicSpline(grid, gamma).antiderivative()
+            for _ in range(40):
+                rate = trunk_rate(grid, theta)
+                new = trunk_nodes[0] + CubicSpline(grid, rate).antiderivative()(grid)
+                step = float(np.abs(new - theta).max())
+                theta = new
+                if step < 1e-12:
+                    return theta
             raise JumperError(f"committed motion: contact {number}: the lower trunk's angle did not settle ({step:.1e})")
+
+        theta = settle(trunk_guess(grid))
+        if self.match_take_off:
+            # the solver's take-off angular momentum, by the flat sub-phase's toe share (module text): L is linear
+            # in the bump's height d, L_to(d) = L_to(0) + d int bump (x_toe - x_heel) R_y dt (the share unclipped)
+            L_solver = float(angular_momentum(model, n.q[last][None], n.v[last][None])[0])
+            lever = (toe_anchor[0] - anchor[0]) * R_grid[:, 1]
+            per_share = CubicSpline(grid, share_bump(grid, bounds[1], bounds[2]) * lever).integrate(grid[0], grid[-1])
+            L_to = L_td + float(L_target(tn[-1]) - L_target(tn[0]))
+            delta[0] = (L_solver - L_to) / per_share
+            theta = settle(theta)
+            self.corrections["take_off_match"][f"TO{number}"] = {
+                "share_bump": float(delta[0]), "momentum_change": float(L_solver - L_to),
+                "momentum_left": float(L_td + L_target(tn[-1]) - L_target(tn[0]) - L_solver)}
         trunk = CubicSpline(grid, theta)
         self.corrections["trunk_change_deg"][f"TO{number}"] = float(np.degrees(theta[-1] - trunk_nodes[-1]))
 
