@@ -264,8 +264,7 @@ def bump_step(g, rhs, low, up) -> np.ndarray:
 
     The fallback minimizes |e|^2 + SOFT_NORM |c|^2 with low - e <= c <= up + e, e >= 0, g c = rhs: the hinges
     the box still lets move take the step first, and the rest is spread so that the squared excess is least (the
-    minimum-norm step c = rhs g / |g|^2 ignored the box and put the rate-bounded solution's trailing hip 10-22 deg
-    past its range when one hinge's room ran out). Both by qpsolvers' proxqp.
+    minimum-norm step c = rhs g / |g|^2 used before ignored the box altogether). Both by qpsolvers' proxqp.
     """
     n = len(g)
     A, b = np.asarray(g, dtype=float)[None], np.array([float(rhs)])

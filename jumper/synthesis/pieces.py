@@ -178,12 +178,12 @@ class Builder:
         def which(t):
             return np.clip(np.searchsorted(bounds, t, side="right") - 1, 0, 2)
 
-        delta = np.zeros(1)  # the take-off match's share bump (set below)
+        height = 0.0  # of the take-off match's share bump (set below; cop_x reads the latest)
 
         def cop_x(t):
             w = which(t)
             flat_t = np.clip(t, bounds[1], bounds[2])
-            share_t = np.clip(toe_share(flat_t) + delta[0] * share_bump(flat_t, bounds[1], bounds[2]), 0.0, 1.0)
+            share_t = np.clip(toe_share(flat_t) + height * share_bump(flat_t, bounds[1], bounds[2]), 0.0, 1.0)
             flat_x = anchor[0] + share_t * (toe_anchor[0] - anchor[0])
             return np.where(w == 0, anchor[0], np.where(w == 1, flat_x, toe_anchor[0]))
 
@@ -243,10 +243,10 @@ class Builder:
             lever = (toe_anchor[0] - anchor[0]) * R_grid[:, 1]
             per_share = CubicSpline(grid, share_bump(grid, bounds[1], bounds[2]) * lever).integrate(grid[0], grid[-1])
             L_to = L_td + float(L_target(tn[-1]) - L_target(tn[0]))
-            delta[0] = (L_solver - L_to) / per_share
+            height = (L_solver - L_to) / per_share
             theta = settle(theta)
             self.corrections["take_off_match"][f"TO{number}"] = {
-                "share_bump": float(delta[0]), "momentum_change": float(L_solver - L_to),
+                "share_bump": float(height), "momentum_change": float(L_solver - L_to),
                 "momentum_left": float(L_td + L_target(tn[-1]) - L_target(tn[0]) - L_solver)}
         trunk = CubicSpline(grid, theta)
         self.corrections["trunk_change_deg"][f"TO{number}"] = float(np.degrees(theta[-1] - trunk_nodes[-1]))
