@@ -6,19 +6,20 @@ import pytest
 
 from jumper.model.kinematics import angular_momentum
 from jumper.synthesis.committed_files import read_nodes
-from jumper.synthesis.pieces import Builder, share_bump
+from jumper.synthesis.curves import bump
+from jumper.synthesis.pieces import Builder
 
 
-def test_share_bump_keeps_the_flat_sub_phase_ends():
+def test_the_share_bump_keeps_the_flat_sub_phase_ends():
     # 64 u^3 (1 - u)^3: 1 at u = 1/2; value, rate and acceleration zero at both ends (central differences, h = 1e-4
     # of the span: the rate there is O(h^2) = 1e-8 times the bump's scale, the acceleration O(h) = 1e-4)
     t0, t1, h = 0.2, 0.26, 0.06e-4
-    assert share_bump(np.array([0.23]), t0, t1)[0] == pytest.approx(1.0, abs=1e-15)
+    assert bump(np.array([0.23]), t0, t1)[0] == pytest.approx(1.0, abs=1e-15)
     for end in (t0, t1):
         inside = end + h if end == t0 else end - h
-        y = share_bump(np.array([end, inside, inside + (h if end == t0 else -h)]), t0, t1)
+        y = bump(np.array([end, inside, inside + (h if end == t0 else -h)]), t0, t1)
         assert y[0] == 0.0 and abs(y[1]) <= 64 * (h / (t1 - t0)) ** 3 * 1.01
-    assert share_bump(np.array([0.1, 0.3]), t0, t1).tolist() == [0.0, 0.0]  # nothing outside the flat sub-phase
+    assert bump(np.array([0.1, 0.3]), t0, t1).tolist() == [0.0, 0.0]  # nothing outside the flat sub-phase
 
 
 @pytest.fixture(scope="module")

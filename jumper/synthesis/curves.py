@@ -71,14 +71,23 @@ def reference(t, y):
     return CubicSpline(t, y, bc_type="not-a-knot") if len(t) > 2 else CubicSpline(t, y, bc_type="natural")
 
 
+def bump(t, t0, t1) -> np.ndarray:
+    """Return the bump 64 s^3 (1 - s)^3 on t (M,), s = (t - t0) / (t1 - t0) clipped to [0, 1].
+
+    1 at s = 1/2; zero with its first two derivatives at t0 and t1 and outside them.
+    """
+    s = np.clip((np.asarray(t, dtype=float) - t0) / (t1 - t0), 0.0, 1.0)
+    return 64 * s**3 * (1 - s) ** 3
+
+
 def bumped(phi, t0, t1, c):
-    """phi_of_t plus the bump c 64 s^3 (1 - s)^3, s = (t - t0) / (t1 - t0)."""
+    """phi_of_t plus the bump c 64 s^3 (1 - s)^3 (:func:`bump`), s = (t - t0) / (t1 - t0)."""
     T = t1 - t0
 
     def phi_of_t(t):
         x, xd, xdd = triple(phi, t)
         s = np.clip((np.asarray(t, dtype=float) - t0) / T, 0.0, 1.0)[:, None]
-        b = 64 * s**3 * (1 - s) ** 3
+        b = bump(t, t0, t1)[:, None]
         bd = 192 * s**2 * (1 - s) ** 2 * (1 - 2 * s) / T
         bdd = 384 * s * (1 - s) * (5 * s * s - 5 * s + 1) / T**2
         return x + b * c, xd + bd * c, xdd + bdd * c

@@ -25,7 +25,7 @@ from jumper.model.kinematics import (
 )
 from jumper.model.loading import GRAVITY
 from jumper.model.names import LEG_SEGMENTS
-from jumper.synthesis.curves import bumped, triple
+from jumper.synthesis.curves import bump, bumped, triple
 from jumper.synthesis.limits import joint_bounds
 
 G_VEC = np.array([0.0, -GRAVITY])
@@ -246,8 +246,7 @@ def bump_bounds(model, times, phi, t) -> tuple[np.ndarray, np.ndarray]:
     """
     lo, hi = joint_bounds(model)
     lo, hi = lo + BUMP_INSIDE, hi - BUMP_INSIDE
-    s = (np.asarray(t, dtype=float) - times[0]) / (times[-1] - times[0])
-    b = 64 * s**3 * (1 - s) ** 3
+    b = bump(t, times[0], times[-1])
     x = np.asarray(phi(t), dtype=float)
     rows = b > 0
     low = ((np.minimum(lo, x) - x)[rows] / b[rows, None]).max(0, initial=-np.inf)

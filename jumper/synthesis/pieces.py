@@ -15,21 +15,12 @@ from jumper.model.loading import GRAVITY
 from jumper.model.names import LEG_SEGMENTS
 from jumper.synthesis import curves
 from jumper.synthesis.clearance import LegBending, clear_feet
-from jumper.synthesis.curves import bumped, cone_reaction, quintic, range_safe, reference, triple
+from jumper.synthesis.curves import bump, bumped, cone_reaction, quintic, range_safe, reference, triple
 from jumper.synthesis.limits import MU
 from jumper.synthesis.motion import flight_evaluator, landing_bump, landing_grid, momentum_rate, stance_state
 from jumper.synthesis.nodes import Nodes
 from jumper.synthesis.phases import Mode
 from jumper.synthesis.switches import _point, _point_xy, still_velocity, zero_force_acceleration
-
-
-def share_bump(t, t0, t1) -> np.ndarray:
-    """Return the flat sub-phase's share bump 64 u^3 (1 - u)^3 on t (M,), u = (t - t0) / (t1 - t0) in [0, 1].
-
-    Zero with its first two derivatives at t0 and t1, so the toe's share still starts at 0 and ends at 1.
-    """
-    u = np.clip((np.asarray(t, dtype=float) - t0) / (t1 - t0), 0.0, 1.0)
-    return 64.0 * u**3 * (1.0 - u) ** 3
 
 
 def _foot_angle(model, side, x):
@@ -89,9 +80,10 @@ class Builder:
         centre of mass (:func:`jumper.synthesis.motion.stance_state`). The lower trunk's angle makes the angular momentum about
         the centre of mass L(t) = L_td + int (x_C - c_x) R_y + c_y R_x dt, with x_C the heel's, the toe's or, in
         the flat sub-phase, between them by the solver's toe share N_toe / (N_heel + N_toe) (PCHIP, in [0, 1]) plus
-        d :func:`share_bump`, d the height that gives the solver's angular momentum at the take-off node (with
-        ``match_take_off``: the built contact's differed by up to 1.1 kg m^2/s, which turned the rate-bounded
-        solution's step flight 2 deg off its landing angle, more than a bump within the ranges can turn back):
+        d :func:`jumper.synthesis.curves.bump` over it, d the height that gives the solver's angular momentum at
+        the take-off node (with ``match_take_off``: the built contact's differed by up to 1.1 kg m^2/s, which turned
+        the rate-bounded solution's step flight 2 deg off its landing angle, more than a bump within the ranges can
+        turn back):
         its rate is (L - L|rate 0) / (dL / d rate) (L is affine in it), found by Picard iteration on a grid of 16
         points per interval (to 1e-12 rad), its acceleration from dL/dt (affine in it too) at every sample.
         """
@@ -183,7 +175,7 @@ class Builder:
         def cop_x(t):
             w = which(t)
             flat_t = np.clip(t, bounds[1], bounds[2])
-            share_t = np.clip(toe_share(flat_t) + height * share_bump(flat_t, bounds[1], bounds[2]), 0.0, 1.0)
+            share_t = np.clip(toe_share(flat_t) + height * bump(flat_t, bounds[1], bounds[2]), 0.0, 1.0)
             flat_x = anchor[0] + share_t * (toe_anchor[0] - anchor[0])
             return np.where(w == 0, anchor[0], np.where(w == 1, flat_x, toe_anchor[0]))
 
@@ -241,7 +233,7 @@ class Builder:
             # in the bump's height d, L_to(d) = L_to(0) + d int bump (x_toe - x_heel) R_y dt (the share unclipped)
             L_solver = float(angular_momentum(model, n.q[last][None], n.v[last][None])[0])
             lever = (toe_anchor[0] - anchor[0]) * R_grid[:, 1]
-            per_share = CubicSpline(grid, share_bump(grid, bounds[1], bounds[2]) * lever).integrate(grid[0], grid[-1])
+            per_share = CubicSpline(grid, bump(grid, bounds[1], bounds[2]) * lever).integrate(grid[0], grid[-1])
             L_to = L_td + float(L_target(tn[-1]) - L_target(tn[0]))
             height = (L_solver - L_to) / per_share
             theta = settle(theta)
