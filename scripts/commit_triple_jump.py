@@ -23,11 +23,14 @@ def main(argv=None) -> int:
     parser.add_argument("--match-take-off", action="store_true",
                         help="give each contact the solver's take-off angular momentum (needed by the rate-bounded "
                              "solutions; jumper.synthesis.committed.committed_motion)")
+    parser.add_argument("--keep-ranges", action="store_true",
+                        help="bend the hinge curves that leave their ranges between the nodes back in "
+                             "(jumper.synthesis.range_keeping)")
     args = parser.parse_args(argv)
     model = load_model()
     try:
         doc = json.loads(args.solution.read_text(encoding="utf-8"))
-        record = write_committed(model, doc, args.solution.name, args.out, args.match_take_off)
+        record = write_committed(model, doc, args.solution.name, args.out, args.match_take_off, args.keep_ranges)
     except (OSError, json.JSONDecodeError, JumperError) as exc:
         print(f"FAILED: {exc}")
         return 1

@@ -55,12 +55,13 @@ def test_the_hop_takes_off_with_the_solvers_angular_momentum(model, nodes, match
 @pytest.mark.parametrize(
     ("record", "expected"),
     [
-        ({}, False),  # a record written before the option existed (the bundled jump of 2026-12-15): the default
-        ({"construction": {"match_take_off": True}}, True),  # built with the match: rebuilt with it
-        ({"construction": {"match_take_off": False}}, False),
+        ({}, (False, False)),  # a record written before the options existed (the bundled jump of 2026-12-15)
+        ({"construction": {"match_take_off": True}}, (True, False)),  # session 12's record: no range keeping yet
+        ({"construction": {"match_take_off": False, "keep_ranges": True}}, (False, True)),
+        ({"construction": {"match_take_off": True, "keep_ranges": True}}, (True, True)),
     ],
 )
 def test_a_rebuild_uses_the_records_construction(record, expected):
     from jumper.synthesis.committed_files import construction
 
-    assert construction(record) == {"match_take_off": expected}
+    assert construction(record) == dict(zip(("match_take_off", "keep_ranges"), expected, strict=True))

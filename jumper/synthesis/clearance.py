@@ -92,7 +92,9 @@ def basis(times, t, free=(False, False)):
 class LegBending:
     """The spline interface phi(t, nu) of ``base`` (13 hinges) plus a bending of the legs (module docstring).
 
-    ``terms`` is a list of (side, coefficients (K, 3)) on the basis of the node ``times``.
+    ``terms`` is a list of (key, coefficients) on the basis of the node ``times``: key a side, coefficients (K, 3)
+    on that leg's hip, knee and ankle; or key a hinge index (paper order), coefficients (K, 1) on that hinge alone
+    (:mod:`jumper.synthesis.range_keeping`).
     """
 
     def __init__(self, base, times, terms=(), free=(False, False)):
@@ -109,8 +111,9 @@ class LegBending:
         out = np.array(self.base(t, nu), dtype=float)
         if self.terms:
             B = basis(self.times, t, self.free)[nu]
-            for side, C in self.terms:
-                out[:, list(LEG_JOINTS[side])] += np.einsum("mk,kj->mj", B, C)  # no threaded BLAS sums
+            for key, C in self.terms:
+                columns = list(LEG_JOINTS[key]) if key in SIDES else [int(key)]
+                out[:, columns] += np.einsum("mk,kj->mj", B, C)  # no threaded BLAS sums
         return out
 
     def derivative(self):
@@ -185,14 +188,17 @@ def lift_feet(model, evaluate, phi: LegBending, sides=SIDES) -> tuple[LegBending
     return phi, report
 
 
-def clear_feet(model, phi: LegBending, flight_of, turn=None, sides=SIDES):
+def clear_feet(model, phi: LegBending, flight_of, turn=None, sides=SIDES, keep=None):
     """Bend ``phi`` in rounds of :func:`lift_feet` until every foot of ``sides`` is clear (at most :data:`ROUNDS`).
 
     ``flight_of(phi, c)`` returns the piece's evaluator t -> (q, v, a) for the curves phi and landing bump c (a
     flight's; or a contact's, whose swinging leg alone is bent); ``turn(phi)`` the landing bump
     (:func:`jumper.synthesis.curves.bumped`) that lands phi's flight at the node's root angle, re-solved after each
-    bending (None: a flight with a free end, or a contact: no bump). Returns (phi, c, the rounds' reports).
+    bending (None: a flight with a free end, or a contact: no bump); ``keep(phi)`` the curves bent back into their
+    ranges (:func:`jumper.synthesis.range_keeping.keep_ranges`), applied first and after each bending, before the
+    bump (None: not applied). Returns (phi, c, the rounds' reports).
     """
+    phi = phi if keep is None else keep(phi)
     c = None if turn is None else turn(phi)
     reports = []
     for _ in range(ROUNDS):
@@ -200,6 +206,7 @@ def clear_feet(model, phi: LegBending, flight_of, turn=None, sides=SIDES):
         reports.append(added)
         if not added:
             break
+        phi = phi if keep is None else keep(phi)
         if turn is not None:
             c = turn(phi)
     return phi, c, reports

@@ -53,7 +53,8 @@ from jumper.synthesis.pieces import Builder
 from jumper.synthesis.truth import ground_truth
 
 
-def committed_motion(model, nodes: Nodes, rate: float, times=None, match_take_off=False) -> CommittedMotion:
+def committed_motion(model, nodes: Nodes, rate: float, times=None, match_take_off=False,
+                     keep_ranges=False) -> CommittedMotion:
     """Return the exact C1 motion of ``nodes`` for ``model`` sampled at ``rate`` [Hz] (module docstring).
 
     Parameters
@@ -73,12 +74,16 @@ def committed_motion(model, nodes: Nodes, rate: float, times=None, match_take_of
         (:meth:`jumper.synthesis.pieces.Builder.contact`). Off for the committed solution of 2026-12-15, whose
         rebuild it would change (its swinging foot then dips 7.9 mm under the runway); the rate-bounded solutions
         need it (without it their step flight lands 2 deg off, more than a bump within the ranges turns).
+    keep_ranges : bool
+        Bend the hinge curves that leave their ranges between the nodes back in (:mod:`jumper.synthesis.
+        range_keeping`). Off for the committed solution of 2026-12-15 (its rebuild), whose whips into its
+        touch-downs no bending within the switch states can undo.
     """
     if not rate > 0:
         raise JumperError(f"committed motion: rate must be > 0 Hz, got {rate!r}")
     if times is not None and (np.ndim(times) != 1 or np.any(np.diff(times) <= 0)):
         raise JumperError("committed motion: times must be one increasing array")
-    b = build_pieces(model, nodes, match_take_off)
+    b = build_pieces(model, nodes, match_take_off, keep_ranges)
     t_end = b.pieces[-1][1]
     t = (float(nodes.t[0]) + np.arange(0.0, t_end - nodes.t[0] + 1e-9, 1.0 / rate) if times is None
          else np.asarray(times, dtype=float))
@@ -88,12 +93,12 @@ def committed_motion(model, nodes: Nodes, rate: float, times=None, match_take_of
                            float(rate), b.corrections)
 
 
-def build_pieces(model, nodes: Nodes, match_take_off=False) -> Builder:
+def build_pieces(model, nodes: Nodes, match_take_off=False, keep_ranges=False) -> Builder:
     """Build every piece of the motion of ``nodes`` in time order (``.pieces``: t0, t1, evaluator, mode, side)."""
     subs = nodes.subphases
     if subs[0][1] != Mode.FLIGHT or subs[-1][1] != Mode.FLIGHT or len(subs) % 4 != 1:
         raise JumperError("committed motion: expected flight, (heel, flat, ball, flight) per contact")
-    b = Builder(model, nodes, match_take_off=match_take_off)
+    b = Builder(model, nodes, match_take_off=match_take_off, keep_ranges=keep_ranges)
     # the first touch-down: the node's configuration and momentum
     first = subs[1][3]
     pm = model.pin_model
@@ -138,7 +143,7 @@ def _swing_clearance(b, i, offset, td, number, push, terms):
 
 def _scratch_contact(b, i, offset, td, number, push, bending) -> Builder:
     """Return a builder holding only the contact of sub-phase i, built from ``td`` with this push-off and bending."""
-    scratch = Builder(b.model, b.nodes, {number: push}, {number: bending}, b.match_take_off)
+    scratch = Builder(b.model, b.nodes, {number: push}, {number: bending}, b.match_take_off, b.keep_ranges)
     scratch.contact(i, offset, td)
     return scratch
 

@@ -76,12 +76,17 @@ def write_nodes(solution: dict, model, source: str, out_dir=None) -> Path:
     return write_text(out / FILE_NAME, json.dumps(doc) + "\n")
 
 
+CONSTRUCTION_OPTIONS = ("match_take_off", "keep_ranges")
+"""The keywords of :func:`jumper.synthesis.committed.committed_motion` a record keeps (all off by default)."""
+
+
 def construction(record: dict) -> dict:
     """Return the construction options a committed record was built with, as keywords of ``committed_motion``.
 
     A record without them (written before 2026-12-25, session 12) was built with the defaults.
     """
-    return {"match_take_off": bool(record.get("construction", {}).get("match_take_off", False))}
+    options = record.get("construction", {})
+    return {key: bool(options.get(key, False)) for key in CONSTRUCTION_OPTIONS}
 
 
 def read_nodes(model, path=None, same_model: bool = True) -> tuple[Nodes, dict]:
@@ -143,7 +148,8 @@ def _csv(header, columns, comment) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_committed(model, solution: dict, source: str, out_dir=None, match_take_off=False) -> dict:
+def write_committed(model, solution: dict, source: str, out_dir=None, match_take_off=False,
+                    keep_ranges=False) -> dict:
     """Build the committed motion of ``solution`` at 100 and 200 Hz and write every file (module docstring).
 
     Parameters
@@ -156,9 +162,9 @@ def write_committed(model, solution: dict, source: str, out_dir=None, match_take
         Where the solution came from.
     out_dir : path, optional
         Folder (default: :func:`data_dir`).
-    match_take_off : bool
-        The construction's option (:func:`jumper.synthesis.committed.committed_motion`), kept in the record's
-        ``construction`` so that a rebuild uses it too (:func:`construction`).
+    match_take_off, keep_ranges : bool
+        The construction's options (:func:`jumper.synthesis.committed.committed_motion`), kept in the record's
+        ``construction`` so that a rebuild uses them too (:func:`construction`).
 
     Returns
     -------
@@ -170,10 +176,10 @@ def write_committed(model, solution: dict, source: str, out_dir=None, match_take
     names = list(model.joint_names)
     record: dict = {"label": LABEL, "urdf_sha256": urdf_sha256(model), "urdf_name": Path(model.urdf_path).name,
                     "source": source, "durations": nodes.durations, "solver": nodes.stats, "rates": {},
-                    "construction": {"match_take_off": bool(match_take_off)}}
+                    "construction": {"match_take_off": bool(match_take_off), "keep_ranges": bool(keep_ranges)}}
     texts = {}
     for rate in RATES:
-        m = committed_motion(model, nodes, float(rate), match_take_off=match_take_off)
+        m = committed_motion(model, nodes, float(rate), **construction(record))
         lam, tau = ground_truth(model, m.q, m.v, m.a, m.support)
         forces = heel_and_ball(model, m.q, m.support, lam)
         comment = f"{LABEL}; {rate} Hz; URDF sha256 {record['urdf_sha256']}"

@@ -12,7 +12,7 @@ from scipy.interpolate import CubicSpline, PchipInterpolator
 from jumper.errors import JumperError
 from jumper.model.kinematics import angular_momentum, centre_of_mass, hinge_angles, rotate
 from jumper.model.loading import GRAVITY
-from jumper.model.names import LEG_SEGMENTS
+from jumper.model.names import LEG_JOINTS, LEG_SEGMENTS
 from jumper.synthesis import curves
 from jumper.synthesis.clearance import LegBending, clear_feet
 from jumper.synthesis.curves import bump, bumped, cone_reaction, quintic, range_safe, reference, triple
@@ -20,6 +20,7 @@ from jumper.synthesis.limits import MU
 from jumper.synthesis.motion import flight_evaluator, landing_bump, landing_grid, momentum_rate, stance_state
 from jumper.synthesis.nodes import Nodes
 from jumper.synthesis.phases import Mode
+from jumper.synthesis.range_keeping import checked_hinges, keep_ranges
 from jumper.synthesis.switches import _point, _point_xy, still_velocity, zero_force_acceleration
 
 
@@ -32,15 +33,16 @@ def _foot_angle(model, side, x):
 class Builder:
     """Builds the motion piece by piece, in time order (:mod:`jumper.synthesis.committed`'s docstring)."""
 
-    def __init__(self, model, nodes: Nodes, push_off=None, bending=None, match_take_off=False):
+    def __init__(self, model, nodes: Nodes, push_off=None, bending=None, match_take_off=False, keep_ranges=False):
         self.model, self.nodes = model, nodes
         self.match_take_off = match_take_off  # the solver's take-off angular momentum by the flat share
+        self.keep_ranges = keep_ranges  # hinge curves bent back into their ranges between the nodes
         self.push_off = {} if push_off is None else dict(push_off)  # TOn -> curves.reshaped_shift coefficients
         self.bending = {} if bending is None else dict(bending)  # TOn -> the swinging leg's LegBending terms
         self.phi = hinge_angles(model, nodes.q)
         self.corrections: dict = {k: {} for k in ("touch_down_rates", "switch_accelerations", "flight_bumps",
             "flight_times", "landings", "clearance_bending", "take_off_com_shift_mm", "take_off_shift_cone_share",
-            "push_off", "trunk_change_deg", "take_off_match")}
+            "push_off", "trunk_change_deg", "take_off_match", "range_bending")}
         self.pieces: list = []  # (t0, t1, evaluate, mode, side)
         self.events: dict = {}
 
@@ -138,6 +140,9 @@ class Builder:
         values = self.phi[first:last + 1].copy()
         values[0] = hinge_angles(model, q_td[None])[0]
         phi = LegBending(quintic(tn, values, ends_td, ends_to), tn, self.bending.get(f"TO{number}", ()))
+        if self.keep_ranges:  # after the swinging leg's clearance bending; the hinges the stance does not set
+            phi, self.corrections["range_bending"][f"contact {number}"] = keep_ranges(
+                model, phi, [j for j in checked_hinges(model) if j not in LEG_JOINTS[side]])
         trunk_nodes = trunk_of(n.q[first:last + 1])
         trunk_nodes[0] = trunk_of(q_td[None])[0]
         trunk_ref = reference(tn, trunk_nodes)
@@ -275,6 +280,17 @@ class Builder:
         self.corrections["switch_accelerations"][f"TD{number}"] = [float(x) for x in change]
         return v, a
 
+    def ranged(self, name):
+        """The ``keep`` of a flight's :func:`clear_feet` (None without ``keep_ranges``); its reports, per round."""
+        if not self.keep_ranges:
+            return None
+
+        def keep(phi):
+            phi, report = keep_ranges(self.model, phi)
+            self.corrections["range_bending"].setdefault(name, []).append(report)
+            return phi
+        return keep
+
     def flight(self, i, offset, start):
         """Add the flight of sub-phase i from ``start`` (q, v, a) at its first node; return (TD state, new offset).
 
@@ -295,7 +311,7 @@ class Builder:
             t0 = tn[-1] if i == 0 else tn[0]
             phi, _, self.corrections["clearance_bending"][name] = clear_feet(
                 model, LegBending(range_safe(tn, values, *ends, model), tn, free=(i == 0, i > 0)),
-                lambda p, c: flight_evaluator(model, t0, (q0, v0), p, tn))
+                lambda p, c: flight_evaluator(model, t0, (q0, v0), p, tn), keep=self.ranged(name))
             self.pieces.append((tn[0], tn[-1], flight_evaluator(model, t0, (q0, v0), phi, tn), Mode.FLIGHT, None))
             return None, offset
         # the landing posture: the node's hinges and root angle; the heel on the runway at the flight's end
@@ -324,7 +340,7 @@ class Builder:
         phi, c, self.corrections["clearance_bending"][name] = clear_feet(
             model, LegBending(range_safe(times, values, rates[0], hinge_angles(model, v_td[None])[0], model), times),
             lambda p, c: flight_evaluator(model, times[0], (q0, v0), bumped(p, times[0], times[-1], c), times),
-            lambda p: landing_bump(model, times, (q0, v0), p, q_td[2], name))
+            lambda p: landing_bump(model, times, (q0, v0), p, q_td[2], name), keep=self.ranged(name))
         self.corrections["flight_bumps"][name] = [float(x) for x in c]
         phi_of_t = bumped(phi, times[0], times[-1], c)
         evaluate = flight_evaluator(model, times[0], (q0, v0), phi_of_t, times)
