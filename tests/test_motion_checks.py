@@ -64,6 +64,47 @@ def test_an_analysis_is_judged_on_the_true_loaded_frames(model):
     assert SIGN_SHARE == 0.90  # Blajer 2013 Sect. 4.4 "throughout contact", one frame in ten spared
 
 
+def _cop_check(model, data, reaction):
+    found = [c for c in _force_checks(model, data, reaction, np.zeros((len(reaction), 13)), "test")
+             if c["check"].startswith("centre of pressure")]
+    assert len(found) == 1
+    return found[0]
+
+
+@pytest.mark.parametrize(
+    ("analysed_load", "moment", "off"),
+    [
+        # the filtered reaction's 0.3 BW at the force-free instants, its pressure centre 2 m off the foot: those
+        # frames are not the plate's contact, so they are not counted
+        ((0, -1), 2.0, 0),
+        # a loaded frame with its analysed pressure centre 2 m off: counted
+        ((3,), 2.0, 1),
+    ],
+)
+def test_the_analysed_centre_of_pressure_is_judged_on_the_true_loaded_frames(model, analysed_load, moment, off):
+    from jumper.synthesis.contact_checks import foot_landmarks
+
+    data = _record(model, LOAD)
+    marks = foot_landmarks(model, data["q"], "right")
+    reaction = data["truth_ground_reaction"].copy()
+    reaction[[0, -1], 1] = 0.3 * model.weight
+    # every pressure centre midway between heel and toe: M_P = (x_C - x_P) R_y + y_P R_x, R_x = 0
+    middle = 0.5 * (marks["heel"][:, 0] + marks["toe"][:, 0])
+    reaction[:, 2] = (middle - marks["P"][:, 0]) * reaction[:, 1]
+    rows = list(analysed_load)
+    reaction[rows, 2] += moment * reaction[rows, 1]  # 2 m further forward
+    check = _cop_check(model, data, reaction)
+    assert check["value"].startswith(f"{off} of 10 frames off"), check
+    assert check["passed"] is (off == 0)
+
+
+def test_an_analysed_reaction_at_or_below_zero_in_a_loaded_frame_is_off_the_foot(model):
+    data = _record(model, LOAD)
+    reaction = data["truth_ground_reaction"].copy()
+    reaction[4, 1] = -1.0  # [N]: no pressure centre exists
+    assert _cop_check(model, data, reaction)["value"].startswith("1 of 10 frames off")
+
+
 def _events(times):
     ev, t = {}, 0.0
     for n, T in enumerate(times, start=1):

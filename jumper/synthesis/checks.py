@@ -23,7 +23,11 @@ Limits and why:
 * pinned points drift <= 1 mm (:data:`TOLERANCE`): a pinned point is a rigid contact;
 * no foot point (heel, P, toe of either foot) below the runway by more than 1 mm;
 * the centre of pressure x_C = x_P + (M_P - y_P R_x) / R_y between the heel and toe landmarks in every loaded frame
-  (R_y > 0.1 body weights, so the ratio means something; :mod:`jumper.synthesis.contact_checks`);
+  (:mod:`jumper.synthesis.contact_checks`). Loaded, here and below, is the true vertical reaction above 0.1 BW, so
+  the ratio means something, for the truth and the analysis alike, as a lab takes the contact from its force plate
+  and not from the kinematics (until 2026-12-25, session 13, the analysis's centre of pressure and friction were
+  judged on its own loaded frames: the filtered reaction's 0.1-0.8 BW at the touch-down instant, where the truth
+  is 0, put a pressure centre 279 mm behind the heel into the count);
 * friction needed |R_x| / R_y <= 0.8 (:data:`jumper.synthesis.limits.MU`) in the loaded frames;
 * R_y >= 0 in contact (to 1e-6 body weights: round-off of RNEA on forces of a few body weights);
 * joints within :data:`jumper.synthesis.ranges.RANGES`;
@@ -33,10 +37,9 @@ Limits and why:
   1985 active peaks 3.3-5 BW);
 * knee extension (+tau_knee) and ankle plantar flexion (-tau_ankle; the signs of jumper.output.conventions) positive
   in >= 90 % of each contact's loaded frames (Blajer 2013 Sect. 4.4: extensor / plantar-flexor throughout contact).
-  Loaded is the true vertical reaction above 0.1 BW, for the truth and the analysis alike, as a lab takes the
-  contact from its force plate and not from the kinematics: at the touch-down and take-off instants the reaction is
-  zero and the stance leg's torques only move its own segments (the ankle's decelerates the foot's rotation, a
-  dorsiflexor torque as at heel strike in running), which says nothing of the stance pattern. At 100 Hz the
+  At the touch-down and take-off instants the reaction is zero and the stance leg's torques only move its own
+  segments (the ankle's decelerates the foot's rotation, a dorsiflexor torque as at heel strike in running), which
+  says nothing of the stance pattern. At 100 Hz the
   committed contacts have no frame between 0.01 and 0.11 BW, so any threshold of 10-80 N counts the same frames;
 * static optimization feasible without reserves in >= 95 % of the contact frames;
 * the analysis of noise-free markers gives each contact's true peak vertical reaction back within 2 %.
@@ -157,16 +160,17 @@ def _force_checks(model, data, reaction, torques, source) -> list[dict]:
     for side, a, b in contacts(support):
         marks = foot_landmarks(model, q[a:b], side)
         R_x, R_y, M_P = reaction[a:b].T
-        loaded = R_y > LOADED * G
-        x_c = marks["P"][:, 0] + (M_P - marks["P"][:, 1] * R_x) / np.where(loaded, R_y, 1.0)
-        outside = np.maximum(marks["heel"][:, 0] - x_c, x_c - marks["toe"][:, 0])
+        loaded = data["truth_ground_reaction"][a:b, 1] > LOADED * G  # the force plate's contact (docstring)
+        positive = R_y > 0.0  # an analysed R_y <= 0 in a loaded frame: centre of pressure and friction undefined
+        x_c = marks["P"][:, 0] + (M_P - marks["P"][:, 1] * R_x) / np.where(positive, R_y, 1.0)
+        outside = np.where(positive, np.maximum(marks["heel"][:, 0] - x_c, x_c - marks["toe"][:, 0]), np.inf)
         off += int((loaded & (outside > COP_ROUNDOFF)).sum())
         loaded_frames += int(loaded.sum())
         worst = max(worst, float(outside[loaded].max(initial=0.0)))
-        ratio = max(ratio, float((np.abs(R_x[loaded]) / R_y[loaded]).max(initial=0.0)))
+        need = np.where(positive, np.abs(R_x) / np.where(positive, R_y, 1.0), np.inf)
+        ratio = max(ratio, float(need[loaded].max(initial=0.0)))
         _, knee, ankle = LEG_JOINTS[side]
-        pressed = data["truth_ground_reaction"][a:b, 1] > LOADED * G  # the force plate's contact
-        shares.append((_share(torques[a:b, knee][pressed] > 0), _share(-torques[a:b, ankle][pressed] > 0)))
+        shares.append((_share(torques[a:b, knee][loaded] > 0), _share(-torques[a:b, ankle][loaded] > 0)))
     in_contact = support != Support.FLIGHT
     low = float(reaction[in_contact, 1].min() / G) if in_contact.any() else 0.0
     return [
