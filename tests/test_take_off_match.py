@@ -65,3 +65,25 @@ def test_a_rebuild_uses_the_records_construction(record, expected):
     from jumper.synthesis.committed_files import construction
 
     assert construction(record) == dict(zip(("match_take_off", "keep_ranges"), expected, strict=True))
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        {"match_take_off": True, "keep_ranges": True},  # the bundled jump's (2026-12-25, session 13)
+        {"match_take_off": False, "keep_ranges": False},
+        None,  # not given: the defaults
+    ],
+)
+def test_the_nodes_file_carries_the_construction_a_rebuild_uses(model, tmp_path, options):
+    # rebuild() and the rebuild test read the options from ocp_nodes.json's record: before session 13 it had none,
+    # so a motion built with the match was rebuilt without it
+    import json
+
+    from jumper.synthesis.committed_files import construction, data_dir, read_nodes, write_nodes
+
+    solution = json.loads((data_dir() / "ocp_nodes.json").read_text(encoding="utf-8"))["solution"]
+    write_nodes(solution, model, "test", tmp_path, options)
+    _, record = read_nodes(model, tmp_path / "ocp_nodes.json")
+    expected = {"match_take_off": False, "keep_ranges": False} if options is None else options
+    assert construction(record) == record["construction"] == expected

@@ -54,8 +54,10 @@ def data_dir() -> Path:
     return Path(str(resources.files("jumper") / "data" / "triple_jump"))
 
 
-def write_nodes(solution: dict, model, source: str, out_dir=None) -> Path:
-    """Write ``solution`` (an OCP JSON dict) as ``ocp_nodes.json`` with its label, the URDF hash and ``source``.
+def write_nodes(solution: dict, model, source: str, out_dir=None, options=None) -> Path:
+    """Write ``solution`` (an OCP JSON dict) as ``ocp_nodes.json`` with its label, URDF hash, source and options.
+
+    The construction ``options`` are those a rebuild must use (:func:`construction`).
 
     Parameters
     ----------
@@ -67,10 +69,13 @@ def write_nodes(solution: dict, model, source: str, out_dir=None) -> Path:
         Where the solution came from (file, command), for the record.
     out_dir : path, optional
         Folder (default: :func:`data_dir`).
+    options : dict, optional
+        Keywords of :func:`jumper.synthesis.committed.committed_motion` (:data:`CONSTRUCTION_OPTIONS`; default all
+        off).
     """
     nodes_from_json(solution, source)
     doc = {"label": LABEL, "urdf_sha256": urdf_sha256(model), "urdf_name": Path(model.urdf_path).name,
-           "source": source, "solution": solution}
+           "source": source, "construction": construction({"construction": options or {}}), "solution": solution}
     out = Path(out_dir) if out_dir is not None else data_dir()
     out.mkdir(parents=True, exist_ok=True)
     return write_text(out / FILE_NAME, json.dumps(doc) + "\n")
@@ -90,7 +95,7 @@ def construction(record: dict) -> dict:
 
 
 def read_nodes(model, path=None, same_model: bool = True) -> tuple[Nodes, dict]:
-    """Nodes of the committed motion and the file's record (label, hash, source); ``model`` must be its model.
+    """Nodes of the committed motion and the file's record (label, hash, source, construction) for its ``model``.
 
     Parameters
     ----------
@@ -120,6 +125,7 @@ def read_nodes(model, path=None, same_model: bool = True) -> tuple[Nodes, dict]:
         raise JumperError(f"{path}: solved for URDF sha256 {doc.get('urdf_sha256')} ({doc.get('urdf_name')}), but "
                           f"{model.urdf_path} has sha256 {ours}; for another model run `jumper synthesize --model`")
     record = {k: doc[k] for k in ("label", "urdf_sha256", "urdf_name", "source")}
+    record["construction"] = construction(doc)  # what a rebuild must use (before 2026-12-25, session 13: absent)
     return nodes_from_json(doc["solution"], str(path)), record
 
 
@@ -198,7 +204,7 @@ def write_committed(model, solution: dict, source: str, out_dir=None, match_take
         record["rates"][str(rate)] = {"frames": len(m.t)}
         record.update(events=m.events, corrections=m.corrections)
     out.mkdir(parents=True, exist_ok=True)
-    write_nodes(solution, model, source, out)
+    write_nodes(solution, model, source, out, record["construction"])
     for name, text in texts.items():
         write_text(out / name, text)
     write_text(out / "triple_jump.json", json.dumps(record, indent=1) + "\n")
