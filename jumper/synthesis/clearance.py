@@ -127,11 +127,19 @@ def heights(model, q, side):
     return np.stack([marks[p][:, 1] for p in ("heel", "P", "toe")], axis=1)
 
 
-def grid(times, free=(False, False)) -> np.ndarray:
-    """Return the check grid: node times (N,) and :data:`PER_INTERVAL` - 1 times inside each interval; ends if free."""
-    s = (np.arange(PER_INTERVAL) / PER_INTERVAL)[None, :]
+def grid(times, free=(False, False), per_interval=PER_INTERVAL) -> np.ndarray:
+    """Return the check grid: node times (N,) and ``per_interval`` - 1 times inside each interval; ends if free."""
+    s = (np.arange(per_interval) / per_interval)[None, :]
     t = np.r_[(times[:-1, None] + s * np.diff(times)[:, None]).ravel(), times[-1]]
     return t[(0 if free[0] else 1):(len(t) if free[1] else -1)]
+
+
+def acceleration_gram(times, free=(False, False)) -> np.ndarray:
+    """Return int b_i'' b_j'' dt over the basis columns (K, K), scaled to its largest entry (the bending's cost)."""
+    fine = np.linspace(times[0], times[-1], 64 * (len(times) - 1) + 1)
+    acc = basis(times, fine, free)[2]
+    gram = np.einsum("mi,m,mj->ij", acc, np.gradient(fine), acc)  # trapezoidal weights; no threaded BLAS sums
+    return gram / np.abs(gram).max()
 
 
 def least_bending(model, times, t, q, side, free=(False, False)) -> np.ndarray:
@@ -147,11 +155,7 @@ def least_bending(model, times, t, q, side, free=(False, False)) -> np.ndarray:
         A[:, j::3] = (dy[:, :, None] * B[:, None, :]).reshape(y.size, K)
     y = y.ravel()
     need = np.minimum(np.abs(y - LOW), TARGET) + LOW  # continuous in y: a point at -d is lifted to +min(d, TARGET)
-    fine = np.linspace(times[0], times[-1], 64 * (len(times) - 1) + 1)
-    acc = basis(times, fine, free)[2]
-    w = np.gradient(fine)  # trapezoidal weights [s]
-    gram = np.einsum("mi,m,mj->ij", acc, w, acc)  # int b_i'' b_j'' dt [1/s^3] (einsum: no threaded BLAS sums)
-    P = np.kron(gram / np.abs(gram).max(), np.eye(3))
+    P = np.kron(acceleration_gram(times, free), np.eye(3))
     rows_G, rows_h = [-A], [y - need]
     angles = anatomical_angles(model, q)
     for j, joint in enumerate(("hip", "knee", "ankle")):  # the ranges: kept, or no further out than before

@@ -31,29 +31,16 @@ from __future__ import annotations
 import numpy as np
 import qpsolvers
 
-from jumper.synthesis.clearance import LegBending, basis
+from jumper.synthesis.clearance import LegBending, acceleration_gram, basis, grid
 from jumper.synthesis.limits import joint_bounds
 from jumper.synthesis.ranges import RANGES
 
 PER_INTERVAL = 32
 """Grid steps per node interval on which the ranges are held."""
 INSIDE = np.radians(0.02)
-"""Margin [rad] inside the range the grid's points are brought to, so that frames between them are inside too
-(the curve's second difference over a grid step is below 1e-4 deg on the committed pieces)."""
-
-
-def range_grid(times, free=(False, False)) -> np.ndarray:
-    """The check times: :data:`PER_INTERVAL` per node interval without kept ends, with a free end (M,) [s]."""
-    s = np.arange(PER_INTERVAL) / PER_INTERVAL
-    t = np.r_[(times[:-1, None] + s[None] * np.diff(times)[:, None]).ravel(), times[-1]]
-    return t[(0 if free[0] else 1):(len(t) if free[1] else -1)]
-
-
-def _acceleration_gram(times, free):
-    fine = np.linspace(times[0], times[-1], 64 * (len(times) - 1) + 1)
-    acc = basis(times, fine, free)[2]
-    gram = np.einsum("mi,m,mj->ij", acc, np.gradient(fine), acc)  # int b_i'' b_j'' dt (einsum: no threaded sums)
-    return gram / np.abs(gram).max()
+"""Margin [rad] inside the range the grid's points are brought to, so that frames between them are inside too: a
+curve bows by h^2 |phi''| / 8 between points h apart, 0.01 deg for 10^3 rad/s^2 on a 37 ms interval's 1.2 ms steps
+(the committed motion's 100 and 200 Hz frames are all inside)."""
 
 
 def _one_hinge(B, x, lo, hi, P):
@@ -72,7 +59,7 @@ def _one_hinge(B, x, lo, hi, P):
 
 
 def checked_hinges(model) -> list[int]:
-    """The hinges (paper order) of the joints :data:`jumper.synthesis.ranges.RANGES` bounds (not neck and trunk)."""
+    """Return the hinges (paper order) of the joints :data:`jumper.synthesis.ranges.RANGES` bounds (no spine)."""
     return [j for j, name in enumerate(model.joint_names) if name.split("_", 1)[-1] in RANGES]
 
 
@@ -85,7 +72,7 @@ def keep_ranges(model, phi: LegBending, hinges=None) -> tuple[LegBending, dict]:
     left as it was)}, keyed by the joint's name.
     """
     lo, hi = joint_bounds(model)
-    t = range_grid(phi.times, phi.free)
+    t = grid(phi.times, phi.free, PER_INTERVAL)
     x = np.asarray(phi(t), dtype=float)
     B = basis(phi.times, t, phi.free)[0]
     P = None
@@ -94,7 +81,7 @@ def keep_ranges(model, phi: LegBending, hinges=None) -> tuple[LegBending, dict]:
         outside = float(max(lo[j] - x[:, j].min(), x[:, j].max() - hi[j]))
         if outside <= 0.0:
             continue
-        P = _acceleration_gram(phi.times, phi.free) if P is None else P
+        P = acceleration_gram(phi.times, phi.free) if P is None else P
         c, kept_out = _one_hinge(B, x[:, j], lo[j], hi[j], P)
         phi = phi.add(int(j), c[:, None])
         report[model.joint_names[j]] = {"outside_deg": float(np.degrees(outside)),
