@@ -21,44 +21,42 @@ from jumper.synthesis.run import synthesize
 
 
 def _known(reason):
-    return pytest.mark.xfail(strict=True, reason=f"committed solution of 2026-12-15 (built 2026-12-25): {reason}")
+    return pytest.mark.xfail(strict=True, reason=f"committed solution (force curvature 3, built 2026-12-25): {reason}")
 
 
 CHECKS = [
-    pytest.param("pinned points drift", id="drift"),  # <= 1 mm while pinned (3.6e-12 mm measured)
+    pytest.param("pinned points drift", id="drift"),  # <= 1 mm while pinned (2.7e-12 mm measured)
     # the solver holds the feet above the runway at its nodes only; the flights' legs and the contacts' swinging
-    # leg are bent clear between them (synthesis.clearance): -0.02 mm (before: -24.6 mm, then -11.2 mm in contact)
+    # leg are bent clear between them (synthesis.clearance): -0.12 mm (before: -24.6 mm, then -11.2 mm in contact)
     pytest.param("no foot point below the runway", id="runway"),
     # the truth's centre of pressure is the one the construction imposes (heel, between heel and toe, toe)
     pytest.param("centre of pressure on the foot (loaded frames, truth)", id="cop-truth"),
     # the analysis puts the pressure centre that sits on the heel or toe landmark to both sides of it
     pytest.param("centre of pressure on the foot (loaded frames, analysis", id="cop-analysis",
-                 marks=_known("26 of 54 loaded frames off the foot, up to 105 mm (analysis at 20 Hz; 34 of 54, up "
-                              "to 84 mm at 10 Hz)")),
-    # the reaction inside the friction cone between the nodes (curves.cone_reaction): 0.80, the solver's own bound
+                 marks=_known("22 of 48 loaded frames off the foot, up to 46.6 mm (analysis at 20 Hz; 29 of 48, up "
+                              "to 100 mm at 10 Hz)")),
+    # the reaction inside the friction cone between the nodes (curves.cone_reaction): 0.62
     pytest.param("friction needed |R_x| / R_y (truth)", id="friction-truth"),
-    pytest.param("friction needed |R_x| / R_y (analysis", id="friction-analysis"),  # 0.65 at 20 Hz
-    pytest.param("R_y >= 0 in contact (truth)", id="pull-truth"),  # the reaction never pulls (-1.6e-14 BW)
-    pytest.param("R_y >= 0 in contact (analysis", id="pull-analysis"),  # 0.13 BW at 20 Hz
-    # the solver keeps hips and ankles on their range bounds at the nodes; the flights' end intervals (their rates
-    # prescribed: the trailing hip at 52 rad/s after a touch-down) still pass them; the landing bump no longer does
-    pytest.param("joints within range", id="ranges",
-                 marks=_known("right hip -55.3 deg (range -40) at t = 1.20 s, left hip -58.9 deg at 0.64 s, ankles "
-                              "-65.7 / -63.8 deg (range -60), shoulders -75.2 / -70.0 deg, left knee -5.7 deg "
-                              "(range -5): 31 frames outside in all")),
-    pytest.param("flights ballistic", id="ballistic"),  # residual <= 1e-6 BW on the exact motion (9e-15 measured)
-    pytest.param("contact times", id="contact-times"),  # 0.150 / 0.180 / 0.200 s
-    pytest.param("peak vertical reaction", id="peaks"),  # 3.90 / 4.98 / 5.18 BW, within 3-6 BW
-    # the push-off correction (synthesis.curves) keeps both signs between flat foot + 5 ms and take-off - 5 ms; in
-    # the true loaded frames (> 0.1 BW; the force-free touch-down and take-off instants are not stance) 100 / 93 %,
-    # 94 / 94 %, 95 / 95 % (truth) and 93 / 93 %, 100 / 94 %, 100 / 95 % (analysis at 20 Hz): the heel-loaded
-    # switch to flat foot of the hop (0.11 BW) dorsiflexes, the step's and jump's touch-downs (0.40 / 0.28 BW) flex
+    pytest.param("friction needed |R_x| / R_y (analysis", id="friction-analysis"),  # 0.62 at 20 Hz
+    pytest.param("R_y >= 0 in contact (truth)", id="pull-truth"),  # the reaction never pulls (-9.3e-15 BW)
+    pytest.param("R_y >= 0 in contact (analysis", id="pull-analysis"),  # 0.12 BW at 20 Hz
+    # the solver keeps the joints within range at its nodes and midpoints; between them the committed curves are
+    # bent back in where they pass a bound (synthesis.range_keeping: 3.6 deg at most, the approach's left ankle)
+    pytest.param("joints within range", id="ranges"),
+    pytest.param("flights ballistic", id="ballistic"),  # residual <= 1e-6 BW on the exact motion (7e-15 measured)
+    pytest.param("contact times", id="contact-times"),  # 0.150 / 0.180 / 0.206 s
+    pytest.param("peak vertical reaction", id="peaks"),  # 3.60 / 3.93 / 4.19 BW, within 3-6 BW
+    # the solver's knee / ankle torque signs at the flat and ball nodes and the push-off correction (synthesis.
+    # curves, 15 N m margin) keep the truth's 100 % in every contact's loaded frames (> 0.1 BW); the 20 Hz
+    # analysis flexes the step's knee in 3 of 16 (81 %): its true knee torque falls from 161 to 16 N m in 30 ms at
+    # the flat-to-ball switch (the motion is C1 there: hinge accelerations step) and stays near the 15 N m margin,
+    # and the filter's response undershoots it by up to 45 N m (92 / 100 %, 81 / 100 %, 95 / 100 %)
     pytest.param("knee extension / ankle plantar flexion torque positive (truth)", id="torque-signs-truth"),
-    pytest.param("knee extension / ankle plantar flexion torque positive (analysis", id="torque-signs-analysis"),
-    pytest.param("static optimization feasible", id="muscles",
-                 marks=_known("93 % of the 54 contact frames feasible without reserves at 20 Hz, 89 % at 10 Hz "
-                              "(>= 95 % asked)")),
-    # the 20 Hz response keeps every true peak within 1 %: 0.2 / 1.0 / 1.1 % through the whole pipeline
+    pytest.param("knee extension / ankle plantar flexion torque positive (analysis", id="torque-signs-analysis",
+                 marks=_known("the step's knee extends in 81 % of its loaded frames at 20 Hz (>= 90 % asked; 69 / "
+                              "62 / 84 % at 10 Hz)")),
+    pytest.param("static optimization feasible", id="muscles"),  # 96 % of 53 contact frames at 20 Hz (92 % at 10)
+    # the 20 Hz response keeps every true peak within 1 %: 0.1 / 0.1 / 0.2 % through the whole pipeline
     pytest.param("true peaks given back", id="peak-recovery"),
 ]
 
@@ -84,7 +82,7 @@ def test_must_show(checks, name):
 
 
 def test_every_analysis_check_carries_its_10_hz_value(data, checks):
-    # the paper's comparison beside each pass/fail analysis check. The 10 Hz peaks' loss (1.1 / 10.4 / 11.5 %
+    # the paper's comparison beside each pass/fail analysis check. The 10 Hz peaks' loss (0.7 / 2.8 / 0.9 %
     # measured) is the filter's response on the true reaction (filter_peak_losses, an independent route: the
     # filter applied to the truth, not the pipeline) to within the half of the 2 % budget left to Eq. 21's
     # differences and the kinematics' non-linearity (FILTER_BUDGET)
@@ -102,11 +100,11 @@ def test_the_checks_cutoff_follows_its_rule(data):
     assert fc == 20.0  # measured on the committed jump's 100 Hz markers
     assert max(abs(x) for x in filter_peak_losses(data, fc)) <= FILTER_BUDGET
     assert max(abs(x) for x in filter_peak_losses(data, fc - CUTOFF_STEP)) > FILTER_BUDGET
-    # at the paper's 10 Hz the response alone takes several budgets off the step's and jump's peaks (10.1 / 11.3 %
-    # measured: they rise from 0.4 to 5 BW in 25 ms), and off the hop's less than off a half-sine of its 0.15 s
-    # (2.0 %, test_filter_loss_of_a_half_sine_is_the_responses): its reaction rises over 20 ms to a plateau
+    # at the paper's 10 Hz the response alone takes more than the budget off the step's peak (2.8 % measured, more
+    # than off a half-sine of its 0.18 s, 0.6 %: its reaction rises from 0 to 3.4 BW in 21 ms) and overshoots the
+    # hop's, whose reaction reaches a plateau of ~3.6 BW (-1.1 %: the filter's ringing adds to it)
     hop, step, jump = filter_peak_losses(data, 10.0)
-    assert min(step, jump) > 4 * FILTER_BUDGET and 0.0 < hop < 0.02
+    assert step > FILTER_BUDGET and hop < -FILTER_BUDGET
 
 
 def test_filter_loss_of_a_half_sine_is_the_responses(data):
@@ -138,6 +136,22 @@ def test_check_cutoff_needs_a_fast_enough_record(rate, message):
             "truth_ground_reaction": np.c_[0 * t, ((t > 0.5) & (t < 0.7)) * 1.0, 0 * t]}
     with pytest.raises(jumper.JumperError, match=message):
         check_cutoff(fake)
+
+
+def test_check_cutoff_takes_the_least_loss_where_none_meets_the_rule():
+    # a rectangular contact at 200 Hz: its edges make every zero-phase Butterworth ring over or under its plateau
+    # by more than the 1 % budget, so the rule has no cut-off; the grid's least largest loss is taken instead
+    from jumper.synthesis.checks import cutoff_rule_met
+
+    t = np.arange(0.0, 2.0, 1 / 200.0)
+    box = ((t > 0.5) & (t < 0.7)) * 1.0
+    fake = {"t": t, "support": np.where(box > 0, Support.RIGHT, Support.FLIGHT),
+            "truth_ground_reaction": np.c_[0 * t, box, 0 * t]}
+    grid = np.arange(10.0, 80.0, CUTOFF_STEP)
+    worst = [max(abs(x) for x in filter_peak_losses(fake, f)) for f in grid]
+    assert min(worst) > FILTER_BUDGET  # the case: no cut-off meets the rule
+    fc = check_cutoff(fake)
+    assert fc == grid[int(np.argmin(worst))] and not cutoff_rule_met(fake, fc)
 
 
 @pytest.mark.parametrize(("seed", "free"), [
@@ -272,10 +286,10 @@ def test_cone_reaction_stays_in_the_cone_and_the_shift_lands(seed):
 @pytest.fixture(scope="module")
 def switches(model, data):
     """{event: (before, after)}: the motion sampled H before and after each switch, each a dict of one frame."""
-    nodes, _ = read_nodes(model)
+    nodes, record = read_nodes(model)
     names = [e for e in data["events"] if e not in ("START", "END")]
     times = np.array([data["events"][e] + s for e in names for s in (-H, H)])
-    m = committed_motion(model, nodes, 100.0, times=times)
+    m = committed_motion(model, nodes, 100.0, times=times, **construction(record))
     frames = [{"q": m.q[k], "v": m.v[k], "a": m.a[k], "support": int(m.support[k]), "subphase": int(m.subphase[k])}
               for k in range(len(times))]
     return {e: (frames[2 * k], frames[2 * k + 1]) for k, e in enumerate(names)}

@@ -81,12 +81,12 @@ WHY_DIFFERENT = (
     "Why the peaks differ from the paper's: the paper's are one athlete's film analysis (Blajer 2013 Sect. 4.4); "
     "ours come from a predictive simulation of the paper's subject (effort, smoothness and technique tracking "
     "within the contact-time and take-off windows of jumper.synthesis.phases): it has no impact peak (impulse-free "
-    "landings), its contact times and speed losses are the windows' and not the athlete's, and its step is a "
-    "flatter, longer support than his. The 10 Hz filter lowers and widens the peaks (Sect. 4.3: attenuated peaks "
-    "and valleys): compare the analysis with the truth in brackets.")
+    "landings), its contact times and speed losses are the windows' and not the athlete's, and its step and "
+    "jump are flatter supports than his (lower, broader peaks). The 10 Hz filter lowers and widens the peaks "
+    "(Sect. 4.3: attenuated peaks and valleys): compare the analysis with the truth in brackets.")
 
 
-def checks_markdown(checks, check_cutoff=None, losses=None) -> list[str]:
+def checks_markdown(checks, check_cutoff=None, losses=None, rule_met=True) -> list[str]:
     """Lines of the "Must show" checks table: check, figure, value, limit, pass / FAIL, value at the paper's 10 Hz.
 
     Parameters
@@ -98,15 +98,20 @@ def checks_markdown(checks, check_cutoff=None, losses=None) -> list[str]:
     losses : list of float, optional
         Share of each contact's true peak the 10 Hz filter's response alone takes
         (:func:`jumper.synthesis.checks.filter_peak_losses`), said with it.
+    rule_met : bool
+        Whether ``check_cutoff`` meets its rule (False: it is only the grid's closest, and the text says so).
     """
     lines = ["", "Physical checks of the committed motion (issue 13, jumper.synthesis.checks):", ""]
     if check_cutoff is not None:
-        lines += [f"The markers are noise-free, so the analysis that passes or fails runs at {check_cutoff:g} Hz: the "
-                  "lowest cut-off (5 Hz steps from 10 Hz) whose response keeps every contact's true peak within 1 % "
-                  "(jumper.synthesis.checks.check_cutoff). The last column is the same public analysis at the "
-                  "paper's 10 Hz, for the comparison with the paper, not pass / fail"
+        rule = ("the lowest cut-off (5 Hz steps from 10 Hz) whose response keeps every contact's true peak within 1 %"
+                if rule_met else "of the cut-offs in 5 Hz steps from 10 Hz, the one whose response takes least off "
+                "the contacts' true peaks: none keeps every one within 1 % at this rate")
+        lines += [f"The markers are noise-free, so the analysis that passes or fails runs at {check_cutoff:g} Hz: "
+                  f"{rule} (jumper.synthesis.checks.check_cutoff). The last column is the same public analysis at "
+                  "the paper's 10 Hz, for the comparison with the paper, not pass / fail"
                   + (": the 10 Hz filter alone takes " + " / ".join(f"{x:.1%}" for x in losses) + " off the hop's, "
-                     "step's and jump's true peaks (they rise to 4-5 BW within 25 ms)." if losses else "."), ""]
+                     "step's and jump's true peaks (a negative share: its overshoot adds to one)." if losses else "."),
+                  ""]
     lines += ["| check | figure | value | limit | result | at 10 Hz (paper's cut-off) |", "|---|---|---|---|---|---|"]
     lines += [f"| {c['check']} | {c['figure']} | {c['value']} | {c['limit']} | {'pass' if c['passed'] else 'FAIL'} | "
               f"{c.get('at_10hz', '')} |" for c in checks]
@@ -123,7 +128,8 @@ def summary_markdown(run: TripleJumpRun) -> str:
     """
     settings = run.settings
     lines = ["", WHY_DIFFERENT] + checks_markdown(run.checks, settings.get("check_cutoff"),
-                                                  settings.get("filter_peak_loss_10hz"))
+                                                  settings.get("filter_peak_loss_10hz"),
+                                                  settings.get("check_cutoff_rule_met", True))
     lines += ["", "Joint angles of the synthetic motion outside the anatomical ranges (jumper.synthesis.ranges):", ""]
     lines += [f"- {line}" for line in run.range_lines] or ["- none"]
     lines += ["", "Contact geometry of the synthetic motion (jumper.synthesis.contact_checks: heel below the runway, "

@@ -125,8 +125,11 @@ def check_cutoff(data) -> float:
     """Return the cut-off [Hz] of the pass/fail analysis of noise-free markers (module docstring's rule).
 
     The lowest f_c = 10, 15, 20, ... Hz (:data:`CUTOFF_STEP`, below 0.8 of the Nyquist frequency) at which
-    |:func:`filter_peak_losses`| <= :data:`FILTER_BUDGET` for every contact. Measured on the committed jump:
-    20 Hz for its 100 Hz markers, 30 Hz for its 200 Hz ones.
+    |:func:`filter_peak_losses`| <= :data:`FILTER_BUDGET` for every contact; where none is, the grid's cut-off
+    with the least largest loss (:func:`cutoff_rule_met` tells which; the "true peaks given back" check then
+    shows what it costs). Measured on the committed jump: 20 Hz for its 100 Hz markers; none for its 200 Hz
+    ones, whose step reaction has a 5 ms rise of 0.4 BW before its flat-to-ball switch (the node forces 3.75,
+    4.05, 3.64 BW) that the 100 Hz frames miss: the filter takes 1.3 % off it even at 75 Hz, which is chosen.
 
     Parameters
     ----------
@@ -136,15 +139,25 @@ def check_cutoff(data) -> float:
     Raises
     ------
     JumperError
-        If no cut-off of the grid meets the rule.
+        If the grid is empty (a record sampled at 25 Hz or slower).
     """
     t = np.asarray(data["t"], dtype=float)
     nyquist = 0.5 * (len(t) - 1) / (t[-1] - t[0])
-    for cutoff in np.arange(PAPER_CUTOFF, 0.8 * nyquist, CUTOFF_STEP):
-        if max(abs(x) for x in filter_peak_losses(data, float(cutoff))) <= FILTER_BUDGET:
+    grid = np.arange(PAPER_CUTOFF, 0.8 * nyquist, CUTOFF_STEP)
+    if not len(grid):
+        raise JumperError(f"no cut-off below {0.8 * nyquist:g} Hz to search from the paper's {PAPER_CUTOFF:g} Hz: "
+                          "sample the motion faster")
+    worst = []
+    for cutoff in grid:
+        worst.append(max(abs(x) for x in filter_peak_losses(data, float(cutoff))))
+        if worst[-1] <= FILTER_BUDGET:
             return float(cutoff)
-    raise JumperError(f"no cut-off below {0.8 * nyquist:g} Hz keeps every contact's true peak within "
-                      f"{FILTER_BUDGET:.0%}: sample the motion faster")
+    return float(grid[int(np.argmin(worst))])
+
+
+def cutoff_rule_met(data, cutoff: float) -> bool:
+    """Whether ``cutoff`` [Hz] keeps every contact's true peak within :data:`FILTER_BUDGET` (:func:`check_cutoff`)."""
+    return max(abs(x) for x in filter_peak_losses(data, float(cutoff))) <= FILTER_BUDGET
 
 
 def _share(passed) -> float:

@@ -15,7 +15,7 @@ from jumper.analysis.coordinates import analyze_points
 from jumper.analysis.solution import InverseDynamicsSolution
 from jumper.errors import JumperError
 from jumper.model.vocabulary import Status
-from jumper.synthesis.checks import PAPER_CUTOFF, check_cutoff, filter_peak_losses, motion_checks
+from jumper.synthesis.checks import PAPER_CUTOFF, check_cutoff, cutoff_rule_met, filter_peak_losses, motion_checks
 from jumper.synthesis.committed_files import RATES, load_committed
 from jumper.synthesis.contact_checks import contact_report
 from jumper.synthesis.ranges import range_violations
@@ -167,7 +167,8 @@ class TripleJumpRun:
         (pass / fail) and at the paper's 10 Hz (``at_10hz``), both without reserves.
     settings : dict
         rate [Hz], noise_mm, seed, cutoff [Hz] (of ``solution``), check_cutoff [Hz] (of the checks:
-        :func:`jumper.synthesis.checks.check_cutoff`), filter_peak_loss_10hz (the share of each contact's true
+        :func:`jumper.synthesis.checks.check_cutoff`), check_cutoff_rule_met (whether it keeps the true peaks within
+        the filter's budget or is only the closest), filter_peak_loss_10hz (the share of each contact's true
         peak the 10 Hz filter's response alone takes: :func:`jumper.synthesis.checks.filter_peak_losses`).
     """
 
@@ -218,5 +219,6 @@ def run_triple_jump(model, phases=("hop", "step", "jump"), rate=100.0, noise_mm=
 
     checks = motion_checks(model, data, without_reserves(fc), fc, without_reserves(PAPER_CUTOFF))
     settings = {"rate": rate, "noise_mm": noise_mm, "seed": seed, "cutoff": cutoff, "check_cutoff": fc,
+                "check_cutoff_rule_met": cutoff_rule_met(data, fc),
                 "filter_peak_loss_10hz": filter_peak_losses(data, PAPER_CUTOFF)}
     return TripleJumpRun(data, sol, tuple(phases), summaries, ranges, contacts, checks, settings)
