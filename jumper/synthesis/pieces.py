@@ -281,7 +281,7 @@ class Builder:
         return v, a
 
     def ranged(self, name):
-        """The ``keep`` of a flight's :func:`clear_feet` (None without ``keep_ranges``); its reports, per round."""
+        """Return the ``keep`` of a flight's :func:`clear_feet` (None without ``keep_ranges``); reports per round."""
         if not self.keep_ranges:
             return None
 
