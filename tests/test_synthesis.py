@@ -216,6 +216,35 @@ def test_contact_report_hand_cases(model, planted, alpha_deg, slide, cop, push, 
         assert text in line and line.startswith("contact 1 (right, frame 0 to frame 4)")
 
 
+@pytest.mark.parametrize(
+    "beyond, reported",
+    [
+        (0.0, False),  # the pressure centre on the toe landmark, as in a ball sub-phase: on the foot
+        (1e-7, False),  # 0.1 um past it: the round-off of M_P / R_y, not a failure
+        (5e-3, True),  # 5 mm past it: off the foot
+    ],
+)
+def test_contact_report_puts_the_pressure_centre_on_the_runway(model, planted, beyond, reported):
+    # the heel lifted 20 deg about the toe (a ball sub-phase): P rises off the runway, so the reaction reduced to P
+    # meets the runway at x_C = x_P + (M_P - y_P R_x) / R_y; under a forward push R_x = 1.5 BW the plain
+    # x_P + M_P / R_y would put a pressure centre on the toe 0.5 y_P ahead of it
+    from jumper.synthesis.contact_checks import contact_report, foot_landmarks
+
+    toe = foot_landmarks(model, planted[:1], "right")["toe"][0]
+    q = planted.copy()
+    q[:, :2] -= toe
+    q = _rotated_about_P(model, q, np.radians(-20.0))  # about the origin, now the toe
+    q[:, :2] += toe
+    marks = foot_landmarks(model, q, "right")
+    assert marks["P"][:, 1].min() > 0.01 and np.abs(marks["toe"] - toe).max() < 1e-12
+    R_x, R_y = 1.5 * model.weight, 3 * model.weight
+    x_c = marks["toe"][:, 0] + beyond
+    M_P = (x_c - marks["P"][:, 0]) * R_y + marks["P"][:, 1] * R_x
+    lam = np.c_[np.full(len(q), R_x), np.full(len(q), R_y), M_P]
+    lines = [line for line in contact_report(model, q, ["right"] * len(q), lam) if "centre of pressure" in line]
+    assert bool(lines) is reported, lines
+
+
 def test_contacts_are_runs_of_one_foot():
     from jumper.synthesis.contact_checks import contacts
 

@@ -54,16 +54,13 @@ from jumper.errors import JumperError
 from jumper.model.names import LEG_JOINTS
 from jumper.model.vocabulary import SIDES, Status, Support
 from jumper.recordings.filtering import butterworth
-from jumper.synthesis.contact_checks import contacts, foot_landmarks
+from jumper.synthesis.contact_checks import COP_ROUNDOFF, contacts, foot_landmarks
 from jumper.synthesis.limits import MU
 from jumper.synthesis.phases import Mode
 from jumper.synthesis.ranges import range_violations
 
 TOLERANCE = 1e-3
 """Drift of a pinned point and depth under the runway [m] that count as a failure (1 mm)."""
-COP_ROUNDOFF = 1e-6
-"""How far [m] the centre of pressure may pass the heel or toe landmark: 1 um, round-off of M_P / R_y for a pressure
-centre that sits on the pinned landmark (M_P ~ 10^3 N m carries ~1e-13 N m; R_y > 0.1 BW = 75 N)."""
 LOADED = 0.1
 """Vertical reaction [body weights] above which a contact frame counts as loaded."""
 CONTACT_TIME = (0.15, 0.21)

@@ -7,8 +7,11 @@ Three checks per contact (a run of frames with the same supporting foot), report
   which that point is on the runway (|y| <= 1 mm; a foot rolls heel -> flat -> ball, but a point that touches the
   runway does not slide), and the friction coefficient |R_x| / R_y the ground would need while it moves under load;
 * the centre of pressure off the foot: the ground reaction reduced to P (R_x, R_y, M_P; Blajer 2013 Sect. 2)
-  acts on the runway at x_COP = x_P + M_P / R_y, which must lie between the heel and the toe landmarks'
-  horizontal positions (checked where R_y > 0.1 body weights, so that the ratio means something).
+  acts on the runway at x_COP = x_P + (M_P - y_P R_x) / R_y, which must lie between the heel and the toe
+  landmarks' horizontal positions, to :data:`COP_ROUNDOFF` (checked where R_y > 0.1 body weights, so that the ratio
+  means something). Until 2026-12-25 (session 13) the report left out y_P R_x, which is not zero once the heel
+  lifts and P with it, and had no round-off tolerance: it put the committed jump's true pressure centre, which
+  sits on the toe landmark through the ball sub-phases, off the foot in 18 of 48 loaded frames.
 """
 
 from __future__ import annotations
@@ -22,6 +25,9 @@ from jumper.recordings.contacts import intervals
 
 HEEL_TOLERANCE = 1e-3
 """Heel depth [m] below which the heel counts as under the runway (1 mm: well above round-off)."""
+COP_ROUNDOFF = 1e-6
+"""How far [m] the centre of pressure may pass the heel or toe landmark: 1 um, round-off of M_P / R_y for a pressure
+centre that sits on the pinned landmark (M_P ~ 10^3 N m carries ~1e-13 N m; R_y > 0.1 BW = 75 N)."""
 SLIDE_STEP = 1e-6
 """Travel of P between two frames [m] above which P counts as moving (1 um: well above round-off)."""
 
@@ -91,10 +97,12 @@ def contact_report(model, q: np.ndarray, support, ground_reaction: np.ndarray | 
                     text += f" (a friction coefficient |R_x| / R_y of up to {ratio:.2f} while it moves)"
             lines.append(text)
         if ground_reaction is not None:
-            offset = np.where(loaded, M_P / np.where(loaded, R_y, 1.0), 0.0)  # x_COP - x_P [m]
+            # x_COP - x_P [m]
+            offset = np.where(loaded, (M_P - marks["P"][:, 1] * R_x) / np.where(loaded, R_y, 1.0), 0.0)
             back = marks["heel"][:, 0] - marks["P"][:, 0]
             front = marks["toe"][:, 0] - marks["P"][:, 0]
-            off = loaded & ((offset < np.minimum(back, front)) | (offset > np.maximum(back, front)))
+            off = loaded & ((offset < np.minimum(back, front) - COP_ROUNDOFF)
+                            | (offset > np.maximum(back, front) + COP_ROUNDOFF))
             if off.any():
                 lines.append(f"{label}: centre of pressure off the foot in {int(off.sum())} of {int(loaded.sum())} "
                              f"loaded frames (x_COP - x_P from {offset[loaded].min():.2f} to "
