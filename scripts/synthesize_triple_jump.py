@@ -136,6 +136,8 @@ def main(argv=None) -> int:
                         help="window of the estimated distance [m] (default: phases.DISTANCE_WINDOW)")
     parser.add_argument("--no-distance", action="store_true", help="without the distance term")
     parser.add_argument("--distance-weight", type=float, default=Weights.distance, help="weight of the distance term")
+    parser.add_argument("--force-curvature", type=float, default=Weights.force_curvature,
+                        help="weight of the node forces' curvature term (the bundled jump's solution: 3)")
     parser.add_argument("--vy-tolerance", type=float, default=phases.FULL_TAKEOFF_VY_TOLERANCE,
                         help="half-width of the take-off vertical-speed windows [m/s]")
     parser.add_argument("--single-stage", action="store_true", help="skip the relaxed first stage")
@@ -150,7 +152,7 @@ def main(argv=None) -> int:
             print(line)
         return 0
     try:
-        weights = Weights(tracking=args.tracking, distance=args.distance_weight)
+        weights = Weights(tracking=args.tracking, distance=args.distance_weight, force_curvature=args.force_curvature)
         distance = None if args.no_distance else tuple(args.distance)
         start = None if args.start is None else solution_from_json(args.start)
         sol = solve(model, schedule, Settings(max_iter=args.max_iter, print_level=5, weights=weights,
