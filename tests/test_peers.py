@@ -180,13 +180,20 @@ def test_frames_infeasible_for_us_fail_in_opensim_too(model, tmp_path):
     more from a switch, where the nine muscles cannot carry the exact torques (OpenSim's splines need six or more):
     with OpenSim's muscle geometry and the exact torques, every frame our solver proves infeasible (Farkas
     certificate) is one where OpenSim reports that it could not find a solution (the converse is not claimed: next
-    to the boundary OpenSim's optimizer has also given up on frames that the certificate-checked solver solves)."""
+    to the boundary OpenSim's optimizer has also given up on frames that the certificate-checked solver solves).
+
+    The muscles are bounded at 0.5 MPa here, the predictive solver's own bound (both tools read it: OpenSim's optimal
+    forces are area x bound): at 0.6 MPa the committed jump has no such frame (one infeasible frame in all, near a
+    switch), at 0.5 MPa 49 (the first at 0.13 s, in the hop's flat sub-phase)."""
+    import dataclasses
+
     from jumper.analysis.pipeline import inverse_dynamics
     from jumper.export.peers import static_optimization_side_by_side
     from jumper.model.kinematics import p_from_q, rigid_velocity_acceleration
     from jumper.synthesis.committed_files import rebuild
 
     jump = rebuild(model, 1000.0)  # the committed nodes at 1000 Hz, so that OpenSim's spline accelerations are exact
+    model = dataclasses.replace(model, muscles=dataclasses.replace(model.muscles, stress_max=0.5e6))
     t, q, v, a, s = jump["t"], jump["q"], jump["v"], jump["a"], np.asarray(jump["support"])
     _, p_ddot = rigid_velocity_acceleration(model, q, v, a)
     ours = inverse_dynamics(model, p_from_q(model, q), p_ddot, s).status
@@ -202,8 +209,8 @@ def test_frames_infeasible_for_us_fail_in_opensim_too(model, tmp_path):
     assert len(k) == 8 and np.all(np.diff(k) == 1)
     r = static_optimization_side_by_side(model, t[k], q[k], v[k], a[k], side.name.lower(), tmp_path)
     status = r["exact_on_opensim_geometry"].status
-    # OpenSim's moment arms move the boundary: on them these frames of the step's late ball sub-phase are all
-    # infeasible for the exact torques, so the comparison is one-sided here
+    # OpenSim's moment arms move the boundary, so the comparison is one-sided: only our infeasible frames are
+    # claimed infeasible for OpenSim too
     assert (status == Status.INFEASIBLE).any()
     assert r["opensim_failed"][status == Status.INFEASIBLE].all()
 
