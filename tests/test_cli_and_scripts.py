@@ -70,8 +70,9 @@ def test_phase_with_reserve_torques(tmp_path, capsys):
     flagged = json.loads((plain / "step" / "summary.json").read_text(encoding="utf-8"))["flagged_frames"]
     assert main(["phase", "step", "--out", str(out), "--reserve-weight", "0.1"]) == 0
     summary = json.loads((out / "step" / "summary.json").read_text(encoding="utf-8"))
-    # the committed jump's step has frames the nine muscles cannot carry (its summary: feasible in 89 % of contact
-    # frames); with reserves none is flagged, and reserves appear at least where the muscles alone failed
+    # the committed jump's step has a frame the nine muscles cannot carry at the paper's 10 Hz (its summary: 92 % of
+    # the contact frames feasible); with reserves none is flagged, and reserves appear at least where the muscles
+    # alone failed
     assert flagged > 0
     assert summary["flagged_frames"] == 0 and summary["reserve_frames"] >= flagged
     assert max(summary["peak_reserve_nm"]) > 0.0 and np.isfinite(summary["peak_vastus_bw"])

@@ -141,3 +141,19 @@ def test_the_time_tolerance_is_the_solvers():
     default = next(n.value.value for n in settings.body
                    if isinstance(n, ast.AnnAssign) and getattr(n.target, "id", "") == "constr_viol_tol")
     assert TIME_TOLERANCE == default == 1e-6
+
+
+@pytest.mark.parametrize(
+    ("rule_met", "said"),
+    [
+        (True, "the lowest cut-off (5 Hz steps from 10 Hz) whose response keeps every contact's true peak within 1 %"),
+        # the committed jump's 200 Hz markers: no cut-off meets the rule, and the summary must not claim it does
+        (False, "none keeps every one within 1 % at this rate"),
+    ],
+)
+def test_the_summary_says_whether_the_checks_cutoff_meets_its_rule(rule_met, said):
+    from jumper.output.triple_jump import checks_markdown
+
+    text = " ".join(checks_markdown([], 75.0, [0.01, -0.02, 0.03], rule_met))
+    assert "runs at 75 Hz" in text and said in text
+    assert ("lowest cut-off" in text) is rule_met
