@@ -1,10 +1,10 @@
 """Joint ranges between a committed piece's nodes: the least bending of each hinge curve that leaves its range.
 
 The solver (:mod:`jumper.synthesis.ocp`) holds every hinge within :func:`jumper.synthesis.limits.joint_bounds` at
-its nodes and the intervals' midpoints only. Where a node sits on a bound, the committed curves through the nodes (the contacts' quintics, the
-flights' :func:`jumper.synthesis.curves.range_safe` curves) pass it between them: on the force-curvature-3 solution
-of 2026-12-25, by up to 0.4 deg in most pieces, 1.4 deg on a shoulder after the last take-off and 3.4 deg on the
-approach's left ankle, 7 joints in all.
+its nodes and the intervals' midpoints only. Where a node sits on a bound, the committed curves through the nodes
+(the contacts' quintics, the flights' :func:`jumper.synthesis.curves.range_safe` curves) pass it between them: on
+the force-curvature-3 solution of 2026-12-25, by up to 0.4 deg in most pieces, 1.4 deg on a shoulder after the
+last take-off and 3.4 deg on the approach's left ankle, 7 joints in all.
 
 A hinge j whose curve phi_j leaves its range [lo, hi] anywhere on the check grid (:data:`PER_INTERVAL` times per
 node interval, and a free end) gets
