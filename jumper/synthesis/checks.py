@@ -50,6 +50,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from jumper.dynamics.contact import GroundContact
 from jumper.errors import JumperError
 from jumper.model.names import LEG_JOINTS
 from jumper.model.vocabulary import SIDES, Status, Support
@@ -172,7 +173,7 @@ def _force_checks(model, data, reaction, torques, source) -> list[dict]:
         R_x, R_y, M_P = reaction[a:b].T
         loaded = data["truth_ground_reaction"][a:b, 1] > LOADED * G  # the force plate's contact (docstring)
         positive = R_y > 0.0  # an analysed R_y <= 0 in a loaded frame: centre of pressure and friction undefined
-        x_c = marks["P"][:, 0] + (M_P - marks["P"][:, 1] * R_x) / np.where(positive, R_y, 1.0)
+        x_c = GroundContact.centre_of_pressure(marks["P"], reaction[a:b])  # NaN where R_y <= 0
         outside = np.where(positive, np.maximum(marks["heel"][:, 0] - x_c, x_c - marks["toe"][:, 0]), np.inf)
         off += int((loaded & (outside > COP_ROUNDOFF)).sum())
         loaded_frames += int(loaded.sum())

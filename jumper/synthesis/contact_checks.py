@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from jumper.dynamics.contact import GroundContact
 from jumper.model.kinematics import joint_and_com_positions, point_position, segment_angles
 from jumper.model.names import LEG_SEGMENTS
 from jumper.model.vocabulary import SIDES, Support, support_codes
@@ -97,8 +98,8 @@ def contact_report(model, q: np.ndarray, support, ground_reaction: np.ndarray | 
                     text += f" (a friction coefficient |R_x| / R_y of up to {ratio:.2f} while it moves)"
             lines.append(text)
         if ground_reaction is not None:
-            # x_COP - x_P [m]
-            offset = np.where(loaded, (M_P - marks["P"][:, 1] * R_x) / np.where(loaded, R_y, 1.0), 0.0)
+            # x_COP - x_P [m] (GroundContact.centre_of_pressure: NaN where R_y <= 0, never a loaded frame)
+            offset = GroundContact.centre_of_pressure(marks["P"], ground_reaction[a:b]) - marks["P"][:, 0]
             back = marks["heel"][:, 0] - marks["P"][:, 0]
             front = marks["toe"][:, 0] - marks["P"][:, 0]
             off = loaded & ((offset < np.minimum(back, front) - COP_ROUNDOFF)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from jumper.dynamics.contact import GroundContact
 from jumper.errors import JumperError
 from jumper.model.vocabulary import SIDES, Support
 from jumper.synthesis.contact_checks import foot_landmarks
@@ -60,6 +61,5 @@ def centre_of_pressure(model, q: np.ndarray, support: np.ndarray, reaction: np.n
         rows = (np.asarray(support) == Support.of_side(side)) & (reaction[:, 1] > 0)
         if rows.any():
             P = foot_landmarks(model, np.atleast_2d(q)[rows], side)["P"]
-            R_x, R_y, M_P = reaction[rows].T
-            out[rows] = P[:, 0] + (M_P - P[:, 1] * R_x) / R_y
+            out[rows] = GroundContact.centre_of_pressure(P, reaction[rows])
     return out
