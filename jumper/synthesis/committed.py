@@ -71,13 +71,14 @@ def committed_motion(model, nodes: Nodes, rate: float, times=None, match_take_of
         the pieces meet; a piece starts at its switch).
     match_take_off : bool
         Give each contact the solver's take-off angular momentum by the flat sub-phase's pressure-centre share
-        (:meth:`jumper.synthesis.pieces.Builder.contact`). Off for the committed solution of 2026-12-15, whose
-        rebuild it would change (its swinging foot then dips 7.9 mm under the runway); the rate-bounded solutions
-        need it (without it their step flight lands 2 deg off, more than a bump within the ranges turns).
+        (:meth:`jumper.synthesis.pieces.Builder.contact`). Off by default, as the 2026-12-15 solution was built
+        (with it its swinging foot dips 7.9 mm under the runway); the rate-bounded solutions need it (without it
+        their step flight lands 2 deg off, more than a bump within the ranges turns), and the bundled
+        force-curvature-3 motion is built with it.
     keep_ranges : bool
         Bend the hinge curves that leave their ranges between the nodes back in (:mod:`jumper.synthesis.
-        range_keeping`). Off for the committed solution of 2026-12-15 (its rebuild), whose whips into its
-        touch-downs no bending within the switch states can undo.
+        range_keeping`). Off by default, as the 2026-12-15 solution was built (its whips into its touch-downs no
+        bending within the switch states can undo); the bundled force-curvature-3 motion is built with it.
     """
     if not rate > 0:
         raise JumperError(f"committed motion: rate must be > 0 Hz, got {rate!r}")
