@@ -182,7 +182,8 @@ def write_committed(model, solution: dict, source: str, out_dir=None, match_take
     names = list(model.joint_names)
     record: dict = {"label": LABEL, "urdf_sha256": urdf_sha256(model), "urdf_name": Path(model.urdf_path).name,
                     "source": source, "durations": nodes.durations, "solver": nodes.stats, "rates": {},
-                    "construction": {"match_take_off": bool(match_take_off), "keep_ranges": bool(keep_ranges)}}
+                    "construction": construction({"construction": {"match_take_off": match_take_off,
+                                                                   "keep_ranges": keep_ranges}})}
     texts = {}
     for rate in RATES:
         m = committed_motion(model, nodes, float(rate), **construction(record))
